@@ -30,8 +30,8 @@ precomputed rows (a controller's input vector is freshly written, so it is in ca
 of fresh rows for every step of a long run would time memory instead). Peers (see
 ``benchmarks/peers.py``): Brian2 in runtime mode with a ``network_operation`` for the per-step
 input and read-out (numpy and cython targets), SNS-Toolbox's numpy backend for the
-non-spiking cases, and a plain hand-written numba loop for the Izhikevich cases (the kind of
-code the goals were set with: how fast this machine is today).
+non-spiking cases, and a plain hand-written numba loop for the Izhikevich and non-spiking
+cases (the kind of code the goals were set with: how fast this machine is today).
 
 Timing: the machine is shared and noisy, so every simulator is run ``--repeats`` times,
 interleaved (one sample of each in turn), each sample sized to last about ``--sample-s``
@@ -285,7 +285,7 @@ def nonspiking_case(n: int, seed: int) -> dict | str:
         sns.step_inplace(network, state, current, dt)  # state.u is the output
 
     args = (c_mem, g_mem, pre, post, g_max, delta_e, e_lo, e_hi, inputs, dt)
-    peer_setup = {}
+    peer_setup = {"numba_reference_loop": lambda: peers.prepare_numba_reference_nonspiking(*args)}
     for target in ("numpy", "cython"):
         peer_setup[f"brian2_{target}"] = lambda target=target: peers.prepare_brian2_nonspiking(
             *args, target

@@ -395,3 +395,56 @@ def prepare_numba_reference_izhikevich(
     run = timed(step, list(inputs))
     run(warmup)
     return Runner(run)
+
+
+@numba.njit(cache=True)
+def _reference_nonspiking_step(
+    current, u, du, in_ptr, in_pre, g, de, c_mem, g_mem, e_lo, inv_range, dt
+):  # pragma: no cover - compiled
+    n = u.shape[0]
+    for i in range(n):
+        g_total = 0.0
+        ge_total = 0.0
+        for k in range(in_ptr[i], in_ptr[i + 1]):
+            activation = min(max((u[in_pre[k]] - e_lo) * inv_range, 0.0), 1.0)
+            g_syn = g[k] * activation
+            g_total += g_syn
+            ge_total += g_syn * de[k]
+        du[i] = (-g_mem * u[i] + current[i] + ge_total - u[i] * g_total) / c_mem
+    for i in range(n):
+        u[i] += dt * du[i]
+
+
+def prepare_numba_reference_nonspiking(
+    c_mem: float,
+    g_mem: float,
+    pre: np.ndarray,
+    post: np.ndarray,
+    g_max: np.ndarray,
+    delta_e: np.ndarray,
+    e_lo: float,
+    e_hi: float,
+    inputs: np.ndarray,
+    dt_ms: float,
+    warmup: int = 20,
+) -> Runner:
+    """A plain hand-written numba Euler step over postsynaptic CSR (no checks) per step."""
+    n = inputs.shape[1]
+    order = np.argsort(post, kind="stable")
+    in_ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(post, minlength=n), out=in_ptr[1:])
+    in_pre = np.ascontiguousarray(pre[order])
+    g = np.ascontiguousarray(g_max[order])
+    de = np.ascontiguousarray(delta_e[order])
+    u = np.zeros(n)
+    du = np.zeros(n)
+    inv_range = 1.0 / (e_hi - e_lo)
+
+    def step(current: np.ndarray) -> None:
+        _reference_nonspiking_step(
+            current, u, du, in_ptr, in_pre, g, de, c_mem, g_mem, e_lo, inv_range, dt_ms
+        )  # u is the output
+
+    run = timed(step, list(inputs))
+    run(warmup)
+    return Runner(run)

@@ -386,3 +386,18 @@ def test_unknown_method_raises(small):
     with pytest.raises(ValueError, match=r"^method: expected one of \['euler', 'rk4'\]"):
         sns.step_inplace(network, state, np.zeros(3), 0.1, "midpoint")
     sns.step_inplace(network, state, np.zeros(3), 0.1, "rk4")  # the plain string is accepted
+
+
+def test_synapses_of_one_presynaptic_neuron_share_one_activation():
+    # With one threshold pair per presynaptic neuron the clip is computed once per neuron,
+    # not once per synapse; a synapse with its own thresholds gets its own channel.
+    rng = np.random.default_rng(3)
+    n = 50
+    pre = np.repeat(np.arange(n), 8)
+    post = rng.integers(0, n, pre.size)
+    e_hi = np.full(pre.size, 20.0)
+    uniform = sns.sns_network(sns.SNSParams(n_neurons=n), pre, post, 0.1, 50.0, e_hi=e_hi)
+    assert uniform._kernel_args[1].shape[0] == n
+    e_hi[0] = 30.0
+    mixed = sns.sns_network(sns.SNSParams(n_neurons=n), pre, post, 0.1, 50.0, e_hi=e_hi)
+    assert mixed._kernel_args[1].shape[0] == n + 1

@@ -147,7 +147,7 @@ _FIELDS = (
 _POSITIVE_FIELDS = ("c_mem", "g_mem", "k_m", "k_h", "tau_h_max")
 
 # Columns of the per-synapse table (postsynaptic CSR order).
-_SYN_G, _SYN_DE, _SYN_ELO, _SYN_INV_RANGE = range(4)
+_SYN_G, _SYN_DE = range(2)
 
 # Kinds of bad value the kernels report (status = 3 * flat_index + kind).
 _BAD_CURRENT = 0
@@ -419,20 +419,54 @@ class GradedSynapses:
 
 
 def _by_post(synapses: GradedSynapses | None, n: int) -> tuple[np.ndarray, ...]:
-    """Kernel arrays: postsynaptic CSR pointer, presynaptic index and (S, 4) synapse table."""
+    """Kernel arrays: activation channels, postsynaptic CSR pointer and synapse tables.
+
+    A synapse's activation, clip((U_pre - E_lo) / (E_hi - E_lo), 0, 1), depends only on its
+    (presynaptic neuron, E_lo, E_hi): each distinct triple is one *activation channel*,
+    computed once per derivative pass and shared by every synapse that has it. Most networks
+    use one threshold pair per presynaptic neuron, so there are at most n channels instead
+    of one clip per synapse; that clip was most of a step's cost.
+
+    Returns:
+        ``(act_pre, act_lo_inv, act, in_ptr, in_act, syn)``: per channel its presynaptic
+        index, (C, 2) ``(E_lo, 1 / (E_hi - E_lo))`` and a (C,) scratch row; the (n + 1,)
+        CSR pointer over postsynaptic neurons; per synapse in that order its channel and
+        (S, 2) ``(g_max, dE)``.
+    """
     if synapses is None or synapses.n_synapses == 0:
-        return np.zeros(n + 1, np.int64), np.zeros(0, np.int64), np.zeros((0, 4))
+        empty = np.zeros(0, np.int64)
+        return (
+            empty,
+            np.zeros((0, 2)),
+            np.zeros(0),
+            np.zeros(n + 1, np.int64),
+            empty,
+            np.zeros((0, 2)),
+        )
     projection = synapses.projection
     post = projection.indices
     order = np.argsort(post, kind="stable")
     in_ptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(post, minlength=n), out=in_ptr[1:])
-    table = np.empty((synapses.n_synapses, 4))
-    table[:, _SYN_G] = projection.weights[order]
-    table[:, _SYN_DE] = synapses.delta_e[order]
-    table[:, _SYN_ELO] = synapses.e_lo[order]
-    table[:, _SYN_INV_RANGE] = 1.0 / (synapses.e_hi - synapses.e_lo)[order]
-    return in_ptr, np.ascontiguousarray(projection.pre[order]), table
+    keys = np.empty((synapses.n_synapses, 3))
+    keys[:, 0] = projection.pre[order]
+    keys[:, 1] = synapses.e_lo[order]
+    keys[:, 2] = synapses.e_hi[order]
+    channels, in_act = np.unique(keys, axis=0, return_inverse=True)
+    act_lo_inv = np.empty((channels.shape[0], 2))
+    act_lo_inv[:, 0] = channels[:, 1]
+    act_lo_inv[:, 1] = 1.0 / (channels[:, 2] - channels[:, 1])
+    syn = np.empty((synapses.n_synapses, 2))
+    syn[:, _SYN_G] = projection.weights[order]
+    syn[:, _SYN_DE] = synapses.delta_e[order]
+    return (
+        channels[:, 0].astype(np.int64),
+        act_lo_inv,
+        np.zeros(channels.shape[0]),
+        in_ptr,
+        np.ascontiguousarray(in_act.reshape(-1), dtype=np.int64),
+        syn,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -648,17 +682,22 @@ def _first_bad(u, h, current):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _du_dt(i, u, h_i, current_i, table, in_ptr, in_pre, syn):  # pragma: no cover - compiled
-    """dU/dt of neuron ``i`` given every neuron's ``u`` and this neuron's NaP ``h``."""
-    ui = u[i]
+def _activations(u, act_pre, act_lo_inv, act):  # pragma: no cover - compiled
+    """Every activation channel's clip((U_pre - E_lo) / (E_hi - E_lo), 0, 1) at ``u``."""
+    for c in range(act.shape[0]):
+        x = (u[act_pre[c]] - act_lo_inv[c, 0]) * act_lo_inv[c, 1]
+        # min/max compile to branch-free instructions: an if here is a data-dependent branch
+        # that mispredicts about as often as presynaptic voltages cross e_lo and e_hi.
+        act[c] = min(max(x, 0.0), 1.0)
+
+
+@numba.njit(cache=True, inline="always")
+def _du_dt(i, ui, h_i, current_i, table, in_ptr, in_act, syn, act):  # pragma: no cover
+    """dU/dt of neuron ``i`` at voltage ``ui``, NaP ``h_i`` and channel activations ``act``."""
     g_total = 0.0
     ge_total = 0.0
     for k in range(in_ptr[i], in_ptr[i + 1]):
-        activation = (u[in_pre[k]] - syn[k, _SYN_ELO]) * syn[k, _SYN_INV_RANGE]
-        # min/max compile to branch-free instructions: an if here is a data-dependent branch
-        # that mispredicts about as often as presynaptic voltages cross e_lo and e_hi.
-        activation = min(max(activation, 0.0), 1.0)
-        g = syn[k, _SYN_G] * activation
+        g = syn[k, _SYN_G] * act[in_act[k]]
         g_total += g
         ge_total += g * syn[k, _SYN_DE]
     total = -table[i, _G_MEM] * ui + table[i, _BIAS] + current_i + (ge_total - ui * g_total)
@@ -681,33 +720,36 @@ def _dh_dt(i, ui, hi, table):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _euler_copy(u, h, current, work, table, in_ptr, in_pre, syn, dt):  # pragma: no cover
+def _derivatives(u, h, current, du, dh, net):  # pragma: no cover - compiled
+    """dU/dt and dh/dt of one copy at (``u``, ``h``) into ``du`` and ``dh``."""
+    table, act_pre, act_lo_inv, act, in_ptr, in_act, syn = net
+    _activations(u, act_pre, act_lo_inv, act)
+    for i in range(u.shape[0]):
+        du[i] = _du_dt(i, u[i], h[i], current[i], table, in_ptr, in_act, syn, act)
+        dh[i] = _dh_dt(i, u[i], h[i], table)
+
+
+@numba.njit(cache=True, inline="always")
+def _euler_copy(u, h, current, work, net, dt):  # pragma: no cover - compiled
     """SNS-Toolbox's Euler step of one copy: h first, then U with the new h."""
-    n = u.shape[0]
+    table, act_pre, act_lo_inv, act, in_ptr, in_act, syn = net
     du = work[0]
-    for i in range(n):
+    _activations(u, act_pre, act_lo_inv, act)
+    for i in range(u.shape[0]):
         h_new = h[i] + dt * _dh_dt(i, u[i], h[i], table)
-        du[i] = _du_dt(i, u, h_new, current[i], table, in_ptr, in_pre, syn)
-        h[i] = h_new  # safe: no other neuron's derivative reads this neuron's h
-    for i in range(n):
+        du[i] = _du_dt(i, u[i], h_new, current[i], table, in_ptr, in_act, syn, act)
+        h[i] = h_new  # safe: the channel activations already hold this step's voltages
+    for i in range(u.shape[0]):
         u[i] = u[i] + dt * du[i]
 
 
 @numba.njit(cache=True, inline="always")
-def _rk4_copy(u, h, current, work, table, in_ptr, in_pre, syn, dt):  # pragma: no cover
+def _rk4_copy(u, h, current, work, net, dt):  # pragma: no cover - compiled
     """Classical RK4 step of one copy on (U, h), the applied current held over the step."""
     n = u.shape[0]
-    ku = work[0]
-    kh = work[1]
-    us = work[2]
-    hs = work[3]
-    acc_u = work[4]
-    acc_h = work[5]
+    ku, kh, us, hs, acc_u, acc_h = work[0], work[1], work[2], work[3], work[4], work[5]
     half = 0.5 * dt
-    # Stage 1 at the start point.
-    for i in range(n):
-        ku[i] = _du_dt(i, u, h[i], current[i], table, in_ptr, in_pre, syn)
-        kh[i] = _dh_dt(i, u[i], h[i], table)
+    _derivatives(u, h, current, ku, kh, net)  # stage 1 at the start point
     for i in range(n):
         acc_u[i] = ku[i]
         acc_h[i] = kh[i]
@@ -715,62 +757,89 @@ def _rk4_copy(u, h, current, work, table, in_ptr, in_pre, syn, dt):  # pragma: n
         hs[i] = h[i] + half * kh[i]
     # Stages 2 and 3 at the midpoints; the derivative pass must finish before us is rewritten.
     for stage in range(2):
-        for i in range(n):
-            ku[i] = _du_dt(i, us, hs[i], current[i], table, in_ptr, in_pre, syn)
-            kh[i] = _dh_dt(i, us[i], hs[i], table)
+        _derivatives(us, hs, current, ku, kh, net)
         step_to = half if stage == 0 else dt
         for i in range(n):
             acc_u[i] += 2.0 * ku[i]
             acc_h[i] += 2.0 * kh[i]
             us[i] = u[i] + step_to * ku[i]
             hs[i] = h[i] + step_to * kh[i]
-    # Stage 4 at the end point.
+    _derivatives(us, hs, current, ku, kh, net)  # stage 4 at the end point
     sixth = dt / 6.0
-    for i in range(n):
-        ku[i] = _du_dt(i, us, hs[i], current[i], table, in_ptr, in_pre, syn)
-        kh[i] = _dh_dt(i, us[i], hs[i], table)
     for i in range(n):
         u[i] = u[i] + sixth * (acc_u[i] + ku[i])
         h[i] = h[i] + sixth * (acc_h[i] + kh[i])
 
 
 @numba.njit(cache=True, inline="always")
-def _advance(u, h, current, work, table, in_ptr, in_pre, syn, dt, method):  # pragma: no cover
-    """One step of every copy; u (B, n), current (1|B, n): one row shared by all copies."""
+def _all_finite(u, h, current):  # pragma: no cover - compiled
+    """Whether every current, u and h is finite: one branch-free pass (x - x is 0 or NaN)."""
+    bad = False
+    for b in range(u.shape[0]):
+        cb = current[0] if current.shape[0] == 1 else current[b]
+        for i in range(u.shape[1]):
+            x = cb[i]
+            y = u[b, i]
+            z = h[b, i]
+            bad |= ((x - x) != 0.0) | ((y - y) != 0.0) | ((z - z) != 0.0)
+    return not bad
+
+
+@numba.njit(cache=True, inline="always")
+def _checked_advance(u, h, current, work, net, dt, method):  # pragma: no cover - compiled
+    """One step of every copy, or the status of the first bad value (state untouched).
+
+    u, h (B, n); current (1|B, n): one row shared by all copies.
+    """
+    if not _all_finite(u, h, current):
+        return _first_bad(u, h, current)
     for b in range(u.shape[0]):
         cb = current[0] if current.shape[0] == 1 else current[b]
         if method == _EULER:
-            _euler_copy(u[b], h[b], cb, work[b], table, in_ptr, in_pre, syn, dt)
+            _euler_copy(u[b], h[b], cb, work[b], net, dt)
         else:
-            _rk4_copy(u[b], h[b], cb, work[b], table, in_ptr, in_pre, syn, dt)
-
-
-@numba.njit(cache=True)
-def _step_kernel(u, h, current, work, table, in_ptr, in_pre, syn, dt, method):  # pragma: no cover
-    """One checked step; returns -1 or the status of the first bad value (state untouched)."""
-    status = _first_bad(u, h, current)
-    if status >= 0:
-        return status
-    _advance(u, h, current, work, table, in_ptr, in_pre, syn, dt, method)
+            _rk4_copy(u[b], h[b], cb, work[b], net, dt)
     return -1
 
 
 @numba.njit(cache=True)
+def _step_kernel(
+    u, h, current, work, table, act_pre, act_lo_inv, act, in_ptr, in_act, syn, dt, method
+):  # pragma: no cover - compiled
+    """One checked step; returns -1 or the status of the first bad value (state untouched)."""
+    net = (table, act_pre, act_lo_inv, act, in_ptr, in_act, syn)
+    return _checked_advance(u, h, current, work, net, dt, method)
+
+
+@numba.njit(cache=True)
 def _simulate_kernel(
-    u, h, currents, work, table, in_ptr, in_pre, syn, dt, method, u_out, h_out
+    u,
+    h,
+    currents,
+    work,
+    table,
+    act_pre,
+    act_lo_inv,
+    act,
+    in_ptr,
+    in_act,
+    syn,
+    dt,
+    method,
+    u_out,
+    h_out,
 ):  # pragma: no cover - compiled
     """Run ``currents.shape[0]`` steps; currents (T, 1|B, n), outputs (T, B, n) or (0, B, n).
 
     Returns:
         ``(status, step)``: status -1 on success, else the bad-value status found at ``step``.
     """
+    net = (table, act_pre, act_lo_inv, act, in_ptr, in_act, syn)
     record = u_out.shape[0] > 0
     for s in range(currents.shape[0]):
-        current = currents[s]
-        status = _first_bad(u, h, current)
+        status = _checked_advance(u, h, currents[s], work, net, dt, method)
         if status >= 0:
             return status, s
-        _advance(u, h, current, work, table, in_ptr, in_pre, syn, dt, method)
         if record:
             u_out[s] = u
             h_out[s] = h
@@ -784,6 +853,7 @@ def _simulate_kernel(
 
 def _raise_bad(status: int, batch_shape: tuple[int, ...], n: int, step: int | None = None) -> None:
     raise_non_finite(status, ("current", "state.u", "state.h"), batch_shape, n, step)
+
 
 def _check_state(network: SNSNetwork, state: SNSState) -> None:
     if not isinstance(state, SNSState):
