@@ -1,0 +1,302 @@
+"""Decentralized spiking Walknet: six sensor-driven leg networks of Izhikevich motor neurons.
+
+Each leg has six motor neurons in three agonist-antagonist pairs (protractor / retractor on
+ThC, levator / depressor on CTr, extensor / flexor on FTi) and no rhythm of its own: its
+step cycle, early / late stance then early / late swing, advances on sensor events, each of
+which switches the currents injected into the motor neurons until the next one (the
+paper's time windows):
+
+========  ======================================  ===================================
+sensor    fires when                              starts
+========  ======================================  ===================================
+S1        coxa protracted to the AEP              early stance (if rule 2 allows)
+S1,1+GC   coxa at mid-stance with ground contact  late stance
+S1,2      coxa retracted to the PEP               early swing (if rule 1 allows)
+S2        coxa at its most retracted angle        late swing
+S3 / S4   tibia at the phase's extension /        (tibia pair frozen: both neurons
+          flexion target                          fire alike); femur likewise
+========  ======================================  ===================================
+
+The joint commands are the integrated, normalised spike-rate differences of the pairs. The
+thresholds and currents come from inverse kinematics of a stereotyped tip path
+(:mod:`.reference`, :mod:`.tuning`). Two inhibitory coordination rules couple neighbouring
+legs (ipsilateral neighbours and the contralateral partner): (1) a leg at its PEP does not
+start swing while a neighbour swings; (2) a leg at its AEP does not start stance while a
+neighbour in stance has not reached its PEP. The attitude controller feeds roll and pitch
+onto the stance legs' depressor / levator neurons.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
+from locomotor.control.walknet import kernel
+from locomotor.control.walknet.reference import (
+    EARLY_STANCE,
+    EARLY_SWING,
+    LATE_STANCE,
+    N_JOINTS,
+    N_LEGS,
+    N_PHASES,
+    PHASE_NAMES,
+    LegReference,
+    TipPath,
+    solve_reference,
+)
+from locomotor.control.walknet.tuning import MOTOR_NEURONS, N_MOTOR, LegTuning, tune
+from locomotor.neural import izhikevich as iz
+from locomotor.sim.model import HexapodModel
+from locomotor.sim.observation import Observation
+
+# Ipsilateral neighbours and the contralateral partner, legs in LEG_NAMES order (L1..R3).
+NEIGHBOURS = {0: (1, 3), 1: (0, 2, 4), 2: (1, 5), 3: (4, 0), 4: (3, 5, 1), 5: (4, 2)}
+TRIPOD_A = (0, 2, 4)  # L1, L3, R2: start at the AEP; the other tripod starts at the PEP
+
+
+@dataclass(frozen=True)
+class WalknetParams:
+    """Parameters of the Walknet controller.
+
+    Attributes:
+        period_s: Duration of the reference step cycle the networks are tuned to, s.
+        path: The stereotyped tip path of the reference.
+        preset: Izhikevich preset of the motor neurons (class 1: graded rates from ~0 Hz).
+        neural_dt_ms: Neural step, ms (the control step is split into such steps).
+        rate_tau_ms: Time constant of the spike-rate traces, ms.
+        max_rate_hz: Rate of each joint's fastest motion.
+        rules: Coordination rules on.
+        attitude: Attitude controller on.
+        attitude_gain: Current per radian of roll or pitch into a stance leg's CTr pair.
+        min_dwell: Share of a phase's reference duration before a sensor may end it.
+        initial_noise_mv: Spread of the motor neurons' initial voltage (from the seed), mV.
+    """
+
+    period_s: float = 0.2
+    path: TipPath = field(default_factory=TipPath)
+    preset: str = "arena_class_1"
+    neural_dt_ms: float = 0.25
+    rate_tau_ms: float = 5.0
+    max_rate_hz: float = 200.0
+    rules: bool = True
+    attitude: bool = False
+    attitude_gain: float = 400.0
+    min_dwell: float = 0.3
+    initial_noise_mv: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("period_s", "neural_dt_ms", "rate_tau_ms", "max_rate_hz"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
+        for name in ("attitude_gain", "initial_noise_mv"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} = {value!r}: expected a finite number >= 0")
+        if not (isinstance(self.min_dwell, int | float) and 0 <= self.min_dwell < 1):
+            raise ValueError(f"min_dwell = {self.min_dwell!r}: expected a share in [0, 1)")
+        iz.preset(self.preset)  # raises on an unknown name
+
+
+class WalknetController:
+    """The six leg networks (implements :class:`locomotor.sim.Controller`).
+
+    Attributes:
+        params: Parameters.
+        reference: Reference trajectories the networks were tuned to.
+        tuning: Thresholds, currents and gains derived from it.
+        phase: (6,) current phase of each leg (EARLY_STANCE..LATE_SWING).
+        command: (18,) joint commands, rad (a view of ``joint_command``).
+        current: (6, 6) motor-neuron currents of the step being run.
+        events: The event log: list of (time s, leg, code), code a phase entered or
+            ``kernel.BLOCKED_SWING`` / ``kernel.BLOCKED_STANCE``.
+        virtual: Virtual sensors that replace the real ones when set (see
+            :mod:`.virtual`), else None.
+    """
+
+    def __init__(
+        self,
+        hexapod: HexapodModel,
+        params: WalknetParams | None = None,
+        reference: LegReference | None = None,
+    ) -> None:
+        self.params = params if params is not None else WalknetParams()
+        p = self.params
+        self.reference = reference if reference is not None else solve_reference(hexapod, p.path)
+        self.tuning: LegTuning = tune(
+            self.reference, p.period_s, p.preset, p.neural_dt_ms, max_rate_hz=p.max_rate_hz
+        )
+        t = self.tuning
+        # Commands stay within 15 degrees of the reference's range (and the servos' range).
+        self._low = np.maximum(
+            t.joint_low - math.radians(15.0), hexapod.index.ctrl_low.reshape(6, 3)
+        )
+        self._high = np.minimum(
+            t.joint_high + math.radians(15.0), hexapod.index.ctrl_high.reshape(6, 3)
+        )
+        self._min_dwell = p.min_dwell * t.durations
+        self._max_window = 1.5 * t.durations
+        self._max_window[:, EARLY_SWING] = t.durations[:, EARLY_SWING]
+        self._neighbours = kernel.neighbour_table(NEIGHBOURS, N_LEGS)
+        spec = hexapod.spec
+        weight = np.zeros((N_LEGS, 2))
+        for leg, name in enumerate(LEG_NAMES):
+            geometry = spec.legs[leg % 3]
+            weight[leg, 0] = geometry.attach_x / (0.5 * spec.body_length)
+            weight[leg, 1] = 1.0 if name.startswith("L") else -1.0
+        self._attitude_weight = weight
+        self.network = iz.IzhikevichNetwork(
+            iz.IzhikevichParams.from_preset(p.preset, N_LEGS * N_MOTOR), ()
+        )
+        self.neurons = iz.initial_state(self.network)
+        self._stepper = iz.IzhikevichStepper(self.network, self.neurons, p.neural_dt_ms)
+        self.phase = np.zeros(N_LEGS, dtype=np.int64)
+        self.t_phase = np.zeros(N_LEGS)
+        self.frozen = np.zeros((N_LEGS, N_JOINTS), dtype=np.bool_)
+        self.held = np.zeros(N_LEGS, dtype=np.bool_)
+        self.touched = np.zeros(N_LEGS, dtype=np.bool_)
+        self.joint_command = np.zeros((N_LEGS, N_JOINTS))
+        self.command = self.joint_command.reshape(-1)
+        self.current = np.zeros((N_LEGS, N_MOTOR))
+        self._current_flat = self.current.reshape(-1)
+        self._counts = np.zeros(N_LEGS * N_MOTOR)
+        self._trace = np.zeros(N_LEGS * N_MOTOR)
+        self._events_now = np.full(N_LEGS, kernel.EVENT_NONE, dtype=np.int64)
+        self._no_virtual = np.full(N_LEGS, -1, dtype=np.int64)
+        self.events: list[tuple[float, int, int]] = []
+        self.virtual = None
+        self.time = 0.0
+        self._signals = np.zeros(2 * N_LEGS)
+        self.signal_names = tuple(f"{leg}_phase" for leg in LEG_NAMES) + tuple(
+            f"{leg}_held" for leg in LEG_NAMES
+        )
+
+    @property
+    def flags(self) -> int:
+        """The kernel flags of the current settings."""
+        flags = kernel.RULES if self.params.rules else 0
+        flags |= kernel.ATTITUDE if self.params.attitude else 0
+        return flags | (kernel.VIRTUAL if self.virtual is not None else 0)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Tripod start: L1, L3, R2 at the AEP, the others at the PEP; noise from ``rng``."""
+        p, t = self.params, self.tuning
+        for leg in range(N_LEGS):
+            start_phase = EARLY_STANCE if leg in TRIPOD_A else EARLY_SWING
+            self.phase[leg] = start_phase
+            # The joints where the reference starts that phase.
+            self.joint_command[leg] = t.start[leg] if start_phase == EARLY_STANCE else (
+                t.targets[leg, LATE_STANCE]
+            )
+            self.frozen[leg] = t.direction[leg, start_phase] == 0
+        self.t_phase[:] = 0.0
+        self.held[:] = False
+        self.touched[:] = True
+        self.neurons.v[:] = -65.0 + p.initial_noise_mv * rng.standard_normal(N_LEGS * N_MOTOR)
+        self.neurons.u[:] = self.network.neurons.b * self.neurons.v
+        self.neurons.spiked[:] = False
+        self._counts[:] = 0.0
+        self._trace[:] = 0.0
+        self.events = [(0.0, leg, int(self.phase[leg])) for leg in range(N_LEGS)]
+        self.time = 0.0
+        if self.virtual is not None:
+            self.virtual.reset(rng)
+
+    def step(self, observation: Observation, dt: float) -> np.ndarray:
+        """Sensors to events to currents, then the motor neurons over ``dt``; the commands."""
+        p, t = self.params, self.tuning
+        kernel.integrate_spikes(
+            self._counts,
+            self._trace,
+            self.joint_command,
+            t.gain,
+            self._low,
+            self._high,
+            math.exp(-dt * 1e3 / p.rate_tau_ms),
+            1e-3 * p.rate_tau_ms,
+            dt,
+        )
+        roll, pitch = _roll_pitch(observation.body_quat)
+        virtual_events = self._no_virtual
+        if self.virtual is not None:
+            virtual_events = self.virtual.step(self, observation, dt)
+        kernel.control_step(
+            observation.joint_pos.reshape(N_LEGS, N_JOINTS),
+            observation.foot_contact,
+            roll,
+            pitch,
+            virtual_events,
+            self.flags,
+            dt,
+            self.phase,
+            self.t_phase,
+            self.frozen,
+            self.held,
+            self.touched,
+            t.coxa_thresholds,
+            t.targets,
+            t.direction,
+            t.currents,
+            self._min_dwell,
+            self._max_window,
+            self._neighbours,
+            self._attitude_weight,
+            p.attitude_gain if p.attitude else 0.0,
+            self.joint_command,
+            self._trace,
+            t.gain,
+            1e-3 * p.rate_tau_ms,
+            self.current,
+            self._events_now,
+        )
+        self.time += dt
+        if self._events_now.max() >= 0:
+            for leg in np.flatnonzero(self._events_now >= 0):
+                self.events.append((self.time, int(leg), int(self._events_now[leg])))
+        n_sub = max(1, int(round(dt * 1e3 / p.neural_dt_ms)))
+        step, counts, spiked = self._stepper.step, self._counts, self.neurons.spiked
+        for _ in range(n_sub):
+            step(self._current_flat)
+            counts += spiked
+        return self.command
+
+    def signals(self) -> np.ndarray:
+        """Each leg's phase (0 early stance .. 3 late swing) and whether a rule holds it."""
+        self._signals[:N_LEGS] = self.phase
+        self._signals[N_LEGS:] = self.held
+        return self._signals
+
+    def event_table(self) -> dict[str, dict[str, list[str]]]:
+        """Per leg and sensor, the motor neurons excited in the phase it starts."""
+        names = {"S1": EARLY_STANCE, "S1,1": LATE_STANCE, "S1,2": EARLY_SWING, "S2": 3}
+        table: dict[str, dict[str, list[str]]] = {}
+        for leg, leg_name in enumerate(LEG_NAMES):
+            table[leg_name] = {
+                sensor: [
+                    MOTOR_NEURONS[m]
+                    for m in range(N_MOTOR)
+                    if self.tuning.currents[leg, phase, m] > 0
+                ]
+                for sensor, phase in names.items()
+            }
+        return table
+
+
+def _roll_pitch(quat: np.ndarray) -> tuple[float, float]:
+    w, x, y, z = float(quat[0]), float(quat[1]), float(quat[2]), float(quat[3])
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    return roll, pitch
+
+
+__all__ = [
+    "JOINT_NAMES",
+    "N_PHASES",
+    "NEIGHBOURS",
+    "PHASE_NAMES",
+    "WalknetController",
+    "WalknetParams",
+]

@@ -1,0 +1,252 @@
+"""Decentralized spiking Walknet: reference, sensor events, coordination rules, walking."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from locomotor.analysis.gait import gait_summary
+from locomotor.bodies.hexapod import fly
+from locomotor.control.walknet import kernel
+from locomotor.control.walknet.controller import WalknetController, WalknetParams
+from locomotor.control.walknet.reference import (
+    EARLY_STANCE,
+    EARLY_SWING,
+    LATE_STANCE,
+    LATE_SWING,
+    TipPath,
+    solve_reference,
+)
+from locomotor.control.walknet.tuning import MOTOR_NEURONS, S1, S2, S11, S12, f_i_curve
+from locomotor.sim.loop import ClosedLoop
+from locomotor.sim.model import build_hexapod_model
+from locomotor.sim.observation import Observation
+from locomotor.sim.rates import Rates
+
+L1, L2, L3, R1 = 0, 1, 2, 3
+PRO, RET, LEV, DEP, EXT, FLX = range(6)
+
+
+@pytest.fixture(scope="module")
+def hexapod():
+    return build_hexapod_model(fly())
+
+
+@pytest.fixture(scope="module")
+def reference(hexapod):
+    return solve_reference(hexapod, TipPath())
+
+
+def make_controller(hexapod, reference, **params):
+    controller = WalknetController(hexapod, WalknetParams(**params), reference=reference)
+    controller.reset(np.random.default_rng(0))
+    return controller
+
+
+def observation(controller, contact=True):
+    obs = Observation(n_joints=18, n_legs=6)
+    obs.joint_pos[:] = controller.command
+    obs.foot_contact[:] = contact
+    return obs
+
+
+def put(controller, leg, phase, coxa=None):
+    """Put ``leg`` in ``phase``, joints where the reference starts it (coxa overridable)."""
+    t = controller.tuning
+    controller.phase[leg] = phase
+    controller.t_phase[leg] = controller._min_dwell[leg, phase] + 1e-3  # sensors may fire
+    start = t.start[leg] if phase == EARLY_STANCE else t.targets[leg, phase - 1]
+    controller.joint_command[leg] = start
+    if coxa is not None:
+        controller.joint_command[leg, 0] = coxa
+    controller.frozen[leg] = False
+    controller.touched[leg] = True
+
+
+def test_reference_follows_the_tip_path(reference):
+    spec = fly()
+    assert reference.max_tip_error < 1e-3 * spec.body_length
+    stance = reference.tau < reference.path.duty
+    tips = reference.tips[stance]
+    # Stance: the tip on the ground (constant height) moving straight back.
+    assert np.ptp(tips[:, :, 2], axis=0).max() < 1e-3 * spec.body_length
+    assert (np.diff(tips[:, :, 0], axis=0) < 0).all()
+    swing_height = reference.tips[~stance, :, 2] - tips[0, :, 2]
+    assert swing_height.max() == pytest.approx(reference.path.lift_bl * spec.body_length, 0.05)
+
+
+def test_f_i_curve_is_class_1():
+    currents, rates = f_i_curve("arena_class_1", 0.25)
+    firing = rates > 0
+    assert firing.any() and (np.diff(rates) >= 0).all()
+    assert rates[np.argmax(firing)] < 40.0  # class 1: the curve starts near 0 Hz
+    assert rates[-1] > 300.0
+
+
+def test_front_leg_phases_reproduce_table_two(hexapod, reference):
+    """The front leg's phases excite the motor neurons of the paper's table II rows."""
+    table = make_controller(hexapod, reference).event_table()["L1"]
+    assert "retractor" in table["S1"] and "protractor" not in table["S1"]
+    assert set(table["S1,1"]) == {"retractor", "levator", "flexor"}
+    assert "retractor" in table["S1,2"] and "protractor" not in table["S1,2"]
+    assert {"protractor", "depressor", "extensor"} <= set(table["S2"])
+    assert "flexor" not in table["S2"] and "retractor" not in table["S2"]
+
+
+@pytest.mark.parametrize(
+    ("sensor", "before", "after", "excited", "silent"),
+    [
+        ("S1", LATE_SWING, EARLY_STANCE, RET, PRO),
+        ("S1,1", EARLY_STANCE, LATE_STANCE, RET, PRO),
+        ("S1,2", LATE_STANCE, EARLY_SWING, RET, PRO),
+        ("S2", EARLY_SWING, LATE_SWING, PRO, RET),
+    ],
+)
+def test_each_coxa_sensor_switches_its_motor_neurons(
+    hexapod, reference, sensor, before, after, excited, silent
+):
+    controller = make_controller(hexapod, reference, rules=False)
+    t = controller.tuning
+    index = {"S1": S1, "S1,1": S11, "S1,2": S12, "S2": S2}[sensor]
+    threshold = t.coxa_thresholds[L1, index]
+    outside = math.radians(2.0) * (1 if before == LATE_SWING else -1)
+    # Just short of the threshold: nothing happens.
+    put(controller, L1, before, coxa=threshold - outside)
+    controller.step(observation(controller), 1e-3)
+    assert controller.phase[L1] == before
+    # Past it: the next phase starts, with its agonist on and its antagonist silent.
+    put(controller, L1, before, coxa=threshold + outside)
+    controller.step(observation(controller), 1e-3)
+    assert controller.phase[L1] == after
+    assert controller.current[L1, excited] > 0.0 and controller.current[L1, silent] == 0.0
+    assert controller.events[-1][1:] == (L1, after)
+
+
+def test_mid_stance_needs_ground_contact(hexapod, reference):
+    controller = make_controller(hexapod, reference, rules=False)
+    coxa = controller.tuning.coxa_thresholds[L1, S11] - 0.05
+    put(controller, L1, EARLY_STANCE, coxa=coxa)
+    controller.t_phase[L1] = 0.5 * controller.tuning.durations[L1, EARLY_STANCE]
+    controller.step(observation(controller, contact=False), 1e-3)
+    assert controller.phase[L1] == EARLY_STANCE
+    controller.step(observation(controller, contact=True), 1e-3)
+    assert controller.phase[L1] == LATE_STANCE
+
+
+@pytest.mark.parametrize(("sensor", "joint", "phase"), [("S3", 2, LATE_SWING),
+                                                       ("S4", 2, EARLY_STANCE)])
+def test_tibia_position_sensors_end_the_tibia_motion(hexapod, reference, sensor, joint, phase):
+    controller = make_controller(hexapod, reference, rules=False)
+    t = controller.tuning
+    d = t.direction[L1, phase, joint]
+    assert d == (1 if sensor == "S3" else -1)  # S3: extension, S4: flexion
+    put(controller, L1, phase)
+    controller.step(observation(controller), 1e-3)
+    agonist = 2 * joint + (0 if d > 0 else 1)
+    assert controller.current[L1, agonist] > 0.0
+    controller.joint_command[L1, joint] = t.targets[L1, phase, joint] + 0.01 * d
+    controller.step(observation(controller), 1e-3)
+    assert controller.frozen[L1, joint]
+    assert controller.current[L1, 2 * joint] == controller.current[L1, 2 * joint + 1] == 0.0
+
+
+def test_rule_one_a_leg_at_pep_waits_while_a_neighbour_swings(hexapod, reference):
+    for rules, expected in ((True, LATE_STANCE), (False, EARLY_SWING)):
+        controller = make_controller(hexapod, reference, rules=rules)
+        t = controller.tuning
+        for leg in range(6):
+            put(controller, leg, LATE_STANCE)
+        put(controller, L2, LATE_SWING)  # the ipsilateral neighbour swings
+        put(controller, L1, LATE_STANCE, coxa=t.coxa_thresholds[L1, S12] - 0.02)
+        controller.step(observation(controller), 1e-3)
+        assert controller.phase[L1] == expected
+        if rules:
+            assert controller.held[L1]
+            assert controller.current[L1, PRO] == controller.current[L1, RET] == 0.0
+            assert controller.events[-1][1:] == (L1, kernel.BLOCKED_SWING)
+
+
+def test_rule_two_a_leg_at_aep_waits_for_its_neighbours_pep(hexapod, reference):
+    for rules, expected in ((True, LATE_SWING), (False, EARLY_STANCE)):
+        controller = make_controller(hexapod, reference, rules=rules)
+        t = controller.tuning
+        for leg in range(6):
+            put(controller, leg, LATE_STANCE)  # neighbours at their PEP ...
+        put(controller, R1, EARLY_STANCE)  # ... but the contralateral one in early stance
+        put(controller, L1, LATE_SWING, coxa=t.coxa_thresholds[L1, S1] + 0.02)
+        controller.step(observation(controller), 1e-3)
+        assert controller.phase[L1] == expected
+        if rules:
+            assert controller.held[L1] and controller.current[L1, PRO] == 0.0
+    # Once the neighbour reaches its PEP the leg starts stance.
+    put(controller := make_controller(hexapod, reference), R1, LATE_STANCE,
+        coxa=controller.tuning.coxa_thresholds[R1, S12] - 0.02)
+    for leg in (L2,):
+        put(controller, leg, LATE_STANCE, coxa=controller.tuning.coxa_thresholds[leg, S12] - 0.02)
+    put(controller, L1, LATE_SWING, coxa=controller.tuning.coxa_thresholds[L1, S1] + 0.02)
+    controller.step(observation(controller), 1e-3)
+    assert controller.phase[L1] == EARLY_STANCE
+
+
+def _walk(hexapod, reference, seed, duration, **params):
+    spec = hexapod.spec
+    controller = WalknetController(hexapod, WalknetParams(**params), reference=reference)
+    loop = ClosedLoop(
+        hexapod.model,
+        Rates(1e-4, 1e-3, 2e-3),
+        hexapod.index,
+        spec.units,
+        controller,
+        contact_threshold=5e-4 * hexapod.weight,
+        max_speed=100 * spec.body_length,
+        contact_distance=spec.contact_distance,
+    )
+    result = loop.run(duration, np.random.default_rng(seed))
+    assert result.unstable is None
+    return controller, result.recording
+
+
+def test_same_seed_same_walk_bit_for_bit(hexapod, reference):
+    _, a = _walk(hexapod, reference, 4, 0.3)
+    _, b = _walk(hexapod, reference, 4, 0.3)
+    _, c = _walk(hexapod, reference, 5, 0.3)
+    np.testing.assert_array_equal(a.joint_cmd, b.joint_cmd)
+    np.testing.assert_array_equal(a.body_pos, b.body_pos)
+    assert not np.array_equal(a.joint_cmd, c.joint_cmd)
+
+
+def test_walks_a_tripod_with_the_rules(hexapod, reference):
+    spec = hexapod.spec
+    controller, rec = _walk(hexapod, reference, 0, 3.0)
+    summary = gait_summary(
+        rec.foot_contact, rec.body_pos, rec.body_quat, 2e-3, spec.body_length, warmup_s=0.5,
+        min_height=0.5 * spec.standing_height, min_run_s=0.012,
+    )
+    assert summary["falls"] == 0
+    assert summary["speed_bl_s"] > 1.0
+    # Stance onsets of every leg relative to L1's: a tripod within 0.1 cycle.
+    events = np.array(controller.events)
+    onsets = {leg: events[(events[:, 1] == leg) & (events[:, 2] == EARLY_STANCE), 0]
+              for leg in range(6)}
+    ref = onsets[L1][onsets[L1] > 0.5]
+    for leg in range(6):
+        expected = 0.0 if leg in (0, 2, 4) else 0.5
+        phases = []
+        for onset in onsets[leg][onsets[leg] > 0.6]:
+            k = np.searchsorted(ref, onset) - 1
+            if 0 <= k < len(ref) - 1:
+                phases.append((onset - ref[k]) / (ref[k + 1] - ref[k]))
+        error = np.abs((np.array(phases) - expected + 0.5) % 1.0 - 0.5)
+        assert len(phases) >= 8 and error.max() < 0.1, (leg, error.max())
+
+
+def test_bad_parameters_are_named():
+    with pytest.raises(ValueError, match="period_s"):
+        WalknetParams(period_s=-1.0)
+    with pytest.raises(ValueError, match="preset"):
+        WalknetParams(preset="nonsense")
+    with pytest.raises(ValueError, match="duty"):
+        TipPath(duty=1.5)
+    assert MOTOR_NEURONS[0] == "protractor"
