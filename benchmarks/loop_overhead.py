@@ -22,6 +22,7 @@ import time
 import mujoco
 import numpy as np
 
+from locomotor.experiments import walknet
 from locomotor.experiments.hexapod_cpg import HexapodCpgConfig, prepare
 
 
@@ -61,8 +62,7 @@ def bare_seconds(prepared, commands: np.ndarray) -> float:
     return time.perf_counter() - started
 
 
-def measure(config: HexapodCpgConfig, duration: float, repeats: int) -> dict:
-    prepared = prepare(config)
+def measure(prepared, labels: dict, duration: float, repeats: int) -> dict:
     closed_loop_seconds(prepared, 0.2, 0)  # compile numba kernels, warm caches
     commands = replay_commands(prepared, duration, 0)
     loop_times, bare_times = [], []
@@ -72,9 +72,7 @@ def measure(config: HexapodCpgConfig, duration: float, repeats: int) -> dict:
     loop_wall, bare_wall = statistics.median(loop_times), statistics.median(bare_times)
     steps = len(commands)
     return {
-        "controller": "cpg_walker",
-        "body": config.body.value,
-        "gait": config.gait.value,
+        **labels,
         "sim_seconds": duration,
         "control_steps": steps,
         "physics_steps_per_control_step": prepared.loop.rates.substeps,
@@ -95,12 +93,20 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=2.0, help="simulated seconds per run")
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
+    cpg = HexapodCpgConfig(duration=args.duration)
     cases = [
-        measure(HexapodCpgConfig(duration=args.duration), args.duration, args.repeats),
+        measure(prepare(cpg), {"controller": "cpg_walker", "body": "fly", "gait": "tripod",
+                               "goal_ratio": 1.25}, args.duration, args.repeats),
+        measure(walknet.prepare(walknet.WalknetConfig(duration=args.duration)),
+                {"controller": "walknet", "body": "fly", "goal_ratio": 1.5},
+                args.duration, args.repeats),
     ]
+    for case in cases:
+        case["goal_met"] = case["ratio_closed_loop_to_bare"] <= case["goal_ratio"]
     print(json.dumps({
         "benchmark": "loop_overhead",
-        "goal": "ratio_closed_loop_to_bare <= 1.25 for the CPG walker on the fly preset",
+        "goal": "ratio_closed_loop_to_bare <= goal_ratio per case (CPG walker 1.25, Walknet "
+        "1.5) on the fly preset",
         "machine": platform.processor() or platform.machine(),
         "python": platform.python_version(),
         "mujoco": mujoco.__version__,

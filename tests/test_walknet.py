@@ -250,3 +250,40 @@ def test_bad_parameters_are_named():
     with pytest.raises(ValueError, match="duty"):
         TipPath(duty=1.5)
     assert MOTOR_NEURONS[0] == "protractor"
+
+
+def test_walknet_experiment_writes_its_outputs(tmp_path):
+    from locomotor.experiments import walknet
+    from locomotor.experiments.registry import RunOptions
+
+    config = walknet.WalknetConfig(duration=1.5, warmup_s=0.5, perturb=walknet.Perturb.PUSHES,
+                                   push_interval_s=0.5)
+    metrics = walknet.run(config, RunOptions(out_dir=tmp_path, progress=False))
+    assert metrics["falls"] == 0 and metrics["speed_bl_per_s"] > 0.5
+    for name in ("metrics.json", "events.json", "timeseries.npz", "stepping_diagram.png",
+                 "leg_phases.png", "attitude.png"):
+        assert (tmp_path / name).exists(), name
+
+
+def test_walknet_config_refuses_bad_input():
+    from locomotor.experiments.config import ConfigError
+    from locomotor.experiments.walknet import WalknetConfig
+
+    with pytest.raises(ConfigError, match="push_interval_s"):
+        WalknetConfig(push_interval_s=0.01, push_duration_s=0.05)
+    with pytest.raises(ConfigError, match="duration"):
+        WalknetConfig(duration=-1.0)
+    with pytest.raises(ConfigError, match="control_dt"):
+        WalknetConfig(control_dt=1.5e-4)
+
+
+def test_lateral_pushes_follow_their_seed():
+    from locomotor.sim.perturbation import LateralPushes
+
+    a, b = LateralPushes(0, 1.0, 0.05, 1.0), LateralPushes(0, 1.0, 0.05, 1.0)
+    a.reset(np.random.default_rng(1), 20.0)
+    b.reset(np.random.default_rng(1), 20.0)
+    np.testing.assert_array_equal(a.times, b.times)
+    assert (np.diff(a.times) > 0.05).all() and a.times[0] >= 1.0
+    with pytest.raises(ValueError, match="interval_s"):
+        LateralPushes(0, 1.0, 0.05, 0.01)

@@ -1,6 +1,6 @@
 """The built-in experiments (imported by :func:`locomotor.experiments.registry.experiments`)."""
 
-from locomotor.experiments import hexapod_cpg, mb_readout
+from locomotor.experiments import hexapod_cpg, mb_readout, walknet
 from locomotor.experiments.registry import Experiment, register
 
 register(
@@ -26,5 +26,14 @@ register(
         description="Mushroom-body reservoir: LMS read-outs of Arena 2017 figs. 3 and 4",
         default_config=mb_readout.MbReadoutConfig(),
         run=mb_readout.run,
+    )
+)
+register(
+    Experiment(
+        id="walknet-v1",
+        description="Decentralized spiking Walknet on the fly: sensor-driven Izhikevich leg "
+        "networks, coordination rules and attitude control switchable",
+        default_config=walknet.WalknetConfig(),
+        run=walknet.run,
     )
 )

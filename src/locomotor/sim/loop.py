@@ -14,6 +14,7 @@ from locomotor.bodies.mjcf import Units
 from locomotor.sim.controller import Controller
 from locomotor.sim.index import LeggedIndex
 from locomotor.sim.observation import SensorReader
+from locomotor.sim.perturbation import Perturbation
 from locomotor.sim.rates import Rates
 from locomotor.sim.recorder import Recorder, Recording
 
@@ -109,6 +110,8 @@ class ClosedLoop:
         contact_threshold: Foot force that counts as ground contact, N.
         contact_distance: Foot clearance that counts as ground contact, m.
         max_speed: Root speed above which the body is taken to have flown off, m/s.
+        perturbation: Disturbance applied before every control step's physics, or None.
+            It draws from the run's generator after the controller.
     """
 
     def __init__(
@@ -121,6 +124,7 @@ class ClosedLoop:
         contact_threshold: float,
         max_speed: float,
         contact_distance: float = 0.0,
+        perturbation: Perturbation | None = None,
     ) -> None:
         if not math.isclose(model.opt.timestep, rates.physics_dt, rel_tol=1e-9):
             raise ValueError(
@@ -135,12 +139,15 @@ class ClosedLoop:
         self.controller = controller
         self.reader = SensorReader(model, index, units, contact_threshold, contact_distance)
         self.max_speed = max_speed
+        self.perturbation = perturbation
 
     def reset(self, rng: np.random.Generator) -> None:
         """Put the body at its initial pose and reset the controller from ``rng``."""
         mujoco.mj_resetData(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         self.controller.reset(rng)
+        if self.perturbation is not None:
+            self.perturbation.reset(rng)
 
     def run(
         self,
@@ -188,6 +195,8 @@ class ClosedLoop:
                 if progress is not None:
                     progress(record_every)
             step_start = data.time
+            if self.perturbation is not None:
+                self.perturbation.apply(data, step_start)
             data.ctrl[actuator] = command
             mujoco.mj_step(model, data, substeps)
             # A warning check costs ~1 us, so it runs every step and the

@@ -1,0 +1,309 @@
+"""Experiment ``walknet-v1``: the decentralized spiking Walknet on the fly.
+
+The six leg networks start from a tripod (L1, L3, R2 at the AEP, the others at the PEP)
+and walk on their sensors; ``rules``, ``attitude`` and ``perturb`` switch the coordination
+rules, the attitude controller and the environment's disturbances.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from locomotor.analysis.gait import debounce_contacts, gait_summary
+from locomotor.bodies.hexapod import fly
+from locomotor.bodies.legs import LEG_NAMES
+from locomotor.control.walknet.analysis import (
+    fit_to_reference,
+    phase_drift,
+    phase_series,
+    tripod_error,
+)
+from locomotor.control.walknet.controller import WalknetController, WalknetParams
+from locomotor.experiments.config import ConfigError, to_jsonable
+from locomotor.experiments.registry import RunOptions
+from locomotor.sim.loop import ClosedLoop, RunResult
+from locomotor.sim.model import HexapodModel, build_hexapod_model
+from locomotor.sim.perturbation import LateralPushes
+from locomotor.sim.rates import Rates
+from locomotor.worlds.terrain import FlatWorld, UnevenWorld, World
+
+
+class Switch(StrEnum):
+    """On or off."""
+
+    ON = "on"
+    OFF = "off"
+
+
+class Perturb(StrEnum):
+    """Disturbance of the walk."""
+
+    NONE = "none"
+    PUSHES = "pushes"  # random sideways pushes on the thorax
+    TERRAIN = "terrain"  # uneven ground
+
+
+@dataclass(frozen=True)
+class WalknetConfig:
+    """Config of ``walknet-v1``.
+
+    Attributes:
+        duration: Simulated time, s.
+        rules: Coordination rules.
+        attitude: Attitude controller.
+        perturb: Disturbance: none, sideways pushes, or uneven terrain.
+        period_s: Reference step cycle the leg networks are tuned to, s.
+        attitude_gain: Current per radian of roll / pitch into the stance legs' CTr pairs.
+        push_force_bw: Push force, share of the body weight.
+        push_duration_s: Duration of a push, s.
+        push_interval_s: Mean time between pushes, s.
+        terrain_amplitude_bl: Height of the uneven terrain's bumps, body lengths.
+        terrain_seed: Seed of the terrain's heights.
+        warmup_s: Seconds skipped by the metrics.
+        physics_dt: Physics step, s.
+        control_dt: Control step, s.
+        record_dt: Recording interval, s.
+        contact_threshold_bw: Foot force counted as contact, share of the body weight.
+    """
+
+    duration: float = 10.0
+    rules: Switch = Switch.ON
+    attitude: Switch = Switch.OFF
+    perturb: Perturb = Perturb.NONE
+    period_s: float = 0.2
+    attitude_gain: float = 1500.0
+    push_force_bw: float = 0.5
+    push_duration_s: float = 0.05
+    push_interval_s: float = 1.0
+    terrain_amplitude_bl: float = 0.05
+    terrain_seed: int = 3
+    warmup_s: float = 1.0
+    physics_dt: float = 1e-4
+    control_dt: float = 1e-3
+    record_dt: float = 2e-3
+    contact_threshold_bw: float = 5e-4
+
+    def __post_init__(self) -> None:
+        for name in ("duration", "period_s", "push_force_bw", "push_duration_s",
+                     "push_interval_s", "terrain_amplitude_bl", "physics_dt", "control_dt",
+                     "record_dt", "contact_threshold_bw"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"{name} = {value!r}: expected a finite number > 0")
+        if not (math.isfinite(self.attitude_gain) and self.attitude_gain >= 0):
+            raise ConfigError(f"attitude_gain = {self.attitude_gain!r}: expected a number >= 0")
+        if not (math.isfinite(self.warmup_s) and 0 <= self.warmup_s < self.duration):
+            raise ConfigError(
+                f"warmup_s = {self.warmup_s!r}: expected seconds in [0, duration = "
+                f"{self.duration!r})"
+            )
+        if self.push_interval_s <= self.push_duration_s:
+            raise ConfigError(
+                f"push_interval_s = {self.push_interval_s!r}: expected more than "
+                f"push_duration_s = {self.push_duration_s!r}"
+            )
+        if self.terrain_amplitude_bl >= 0.3:
+            raise ConfigError(
+                f"terrain_amplitude_bl = {self.terrain_amplitude_bl!r}: expected < 0.3 body "
+                "lengths (the fly stands about 0.3 body lengths high)"
+            )
+        self.rates()
+
+    def rates(self) -> Rates:
+        """The run's rates (raises ConfigError when they do not divide evenly)."""
+        try:
+            return Rates(self.physics_dt, self.control_dt, self.record_dt)
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
+
+
+@dataclass
+class PreparedWalknet:
+    """Everything a run needs, built and checked before any file is written."""
+
+    config: WalknetConfig
+    hexapod: HexapodModel
+    controller: WalknetController
+    loop: ClosedLoop
+
+
+def _world(config: WalknetConfig, body_length: float) -> World:
+    if config.perturb is not Perturb.TERRAIN:
+        return FlatWorld()
+    return UnevenWorld(
+        amplitude=config.terrain_amplitude_bl * body_length,
+        cell=0.08 * body_length,
+        extent=10 * body_length,
+        seed=config.terrain_seed,
+        smoothing=2,
+        flat_radius=0.3 * body_length,
+    )
+
+
+def prepare(config: WalknetConfig, hexapod: HexapodModel | None = None) -> PreparedWalknet:
+    """Build the model (unless given), the controller and the loop."""
+    spec = fly()
+    if hexapod is None:
+        hexapod = build_hexapod_model(spec, _world(config, spec.body_length), config.physics_dt)
+    controller = WalknetController(
+        hexapod,
+        WalknetParams(
+            period_s=config.period_s,
+            rules=config.rules is Switch.ON,
+            attitude=config.attitude is Switch.ON,
+            attitude_gain=config.attitude_gain,
+        ),
+    )
+    pushes = None
+    if config.perturb is Perturb.PUSHES:
+        pushes = LateralPushes(
+            hexapod.index.root_body,
+            spec.units.force(config.push_force_bw * hexapod.weight),
+            config.push_duration_s,
+            config.push_interval_s,
+        )
+    loop = ClosedLoop(
+        hexapod.model,
+        config.rates(),
+        hexapod.index,
+        spec.units,
+        controller,
+        contact_threshold=config.contact_threshold_bw * hexapod.weight,
+        max_speed=100 * spec.body_length,
+        contact_distance=spec.contact_distance,
+        perturbation=pushes,
+    )
+    return PreparedWalknet(config=config, hexapod=hexapod, controller=controller, loop=loop)
+
+
+def walk_metrics(prepared: PreparedWalknet, result: RunResult) -> dict[str, Any]:
+    """Gait, attitude, leg phases (from the networks' events) and fit to the reference."""
+    config, spec = prepared.config, prepared.hexapod.spec
+    controller, rec = prepared.controller, result.recording
+    metrics: dict[str, Any] = {
+        "sim_seconds": round(result.sim_seconds, 9),
+        "wall_seconds": result.wall_seconds,
+        "real_time_factor": result.real_time_factor,
+        "unstable": None if result.unstable is None else str(result.unstable),
+        "rules": config.rules.value,
+        "attitude": config.attitude.value,
+        "perturb": config.perturb.value,
+    }
+    warmup = min(config.warmup_s, max(0.0, rec.time[-1] - 2 * config.record_dt))
+    if len(rec) < 3:
+        return metrics
+    summary = gait_summary(
+        rec.foot_contact, rec.body_pos, rec.body_quat, config.record_dt, spec.body_length,
+        warmup_s=warmup, min_height=0.5 * spec.standing_height,
+        min_run_s=0.06 * config.period_s,
+    )
+    times, phases = phase_series(controller.events, warmup)
+    errors = tripod_error(phases)
+    fit = fit_to_reference(controller.events, rec.time, rec.joint_pos, controller.reference,
+                           warmup)
+    blocked = [code for _, _, code in controller.events if code >= 4]
+    metrics.update(
+        speed_m_per_s=summary["speed_m_s"],
+        speed_bl_per_s=summary["speed_bl_s"],
+        tcs=summary["tcs"],
+        falls=summary["falls"],
+        max_legs_in_swing=summary["max_legs_in_swing"],
+        duty_factor=dict(zip(LEG_NAMES, summary["duty_factor"], strict=True)),
+        contact_leg_phases=dict(zip(LEG_NAMES, summary["leg_phases"], strict=True)),
+        rms_roll_deg=summary["rms_roll_deg"],
+        rms_pitch_deg=summary["rms_pitch_deg"],
+        heading_drift_deg=summary["heading_drift_deg"],
+        cycles=int(len(times)),
+        step_period_s=float(np.diff(times).mean()) if len(times) > 1 else None,
+        max_tripod_phase_error=float(np.nanmax(errors)) if np.isfinite(errors).any() else None,
+        mean_tripod_phase_error=float(np.nanmean(errors)) if np.isfinite(errors).any() else None,
+        phase_drift_cycles=phase_drift(phases),
+        rule_holds=len(blocked),
+        joint_rms_error_deg=dict(zip(("ThC", "CTr", "FTi"), fit["rms_error_deg"] or [],
+                                     strict=False)),
+        coxa_correlation=dict(zip(LEG_NAMES, fit["coxa_correlation"] or [], strict=False)),
+        measured_from_s=warmup,
+    )
+    return _json_clean(metrics)
+
+
+def _json_clean(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_clean(v) for v in value]
+    return to_jsonable(value)
+
+
+def write_plots(prepared: PreparedWalknet, result: RunResult, out_dir: Path) -> list[str]:
+    """Stepping diagram, joint traces against the reference, leg phases and attitude."""
+    import matplotlib.pyplot as plt
+
+    from locomotor.analysis.gait import roll_pitch_yaw
+    from locomotor.analysis.plots import plot_attitude, plot_stepping_diagram
+
+    rec, config = result.recording, prepared.config
+    if len(rec) < 2:
+        return []
+    dt, period = config.record_dt, config.period_s
+    contacts = debounce_contacts(rec.foot_contact, max(1, round(0.06 * period / dt)))
+    last = slice(max(0, len(rec) - round(10 * period / dt)), None)
+    title = f"walknet, rules {config.rules.value}, last 10 cycles"
+    plot_stepping_diagram(contacts[last], dt, LEG_NAMES, title=title,
+                          path=out_dir / "stepping_diagram.png")
+    plot_attitude(rec.time, roll_pitch_yaw(rec.body_quat), path=out_dir / "attitude.png")
+    times, phases = phase_series(prepared.controller.events, 0.0)
+    figure, ax = plt.subplots(figsize=(8, 3.5))
+    for leg in range(1, len(LEG_NAMES)):
+        ax.plot(times, phases[:, leg], ".-", label=LEG_NAMES[leg])
+    ax.set(xlabel="time (s)", ylabel="stance onset phase vs L1 (cycles)", ylim=(-0.05, 1.05))
+    ax.legend(ncol=5, fontsize=8)
+    figure.tight_layout()
+    figure.savefig(out_dir / "leg_phases.png", dpi=100)
+    plt.close(figure)
+    return ["stepping_diagram.png", "attitude.png", "leg_phases.png"]
+
+
+def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
+    """Run ``walknet-v1`` and write its outputs to ``options.out_dir``.
+
+    Writes ``config.json``, ``model.xml``, ``metrics.json``, ``timeseries.npz``,
+    ``events.json`` (the networks' event log) and PNG plots; ``options.video`` adds
+    ``video.mp4``.
+    """
+    from locomotor.experiments.output import ProgressBar, attach_video
+
+    prepared = prepare(config)  # every check happens here, before anything is written
+    out_dir = options.out_dir
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "config.json").write_text(json.dumps(
+        {"config": to_jsonable(config), "seed": options.seed}, indent=2) + "\n")
+    (out_dir / "model.xml").write_text(prepared.hexapod.xml)
+    video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video)
+    with ProgressBar(config.rates().control_steps(config.duration),
+                     enabled=options.progress) as bar:
+        result = prepared.loop.run(config.duration, np.random.default_rng(options.seed),
+                                   progress=bar.update, on_sample=on_sample)
+    result.recording.save(str(out_dir / "timeseries.npz"))
+    metrics = walk_metrics(prepared, result)
+    (out_dir / "events.json").write_text(json.dumps(
+        [[round(t, 9), leg, code] for t, leg, code in prepared.controller.events]) + "\n")
+    write_plots(prepared, result, out_dir)
+    if video is not None:
+        video.write(out_dir / "video.mp4")
+        video.close()
+    metrics["notes"] = notes
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    return metrics
+
+
+__all__ = ["Perturb", "Switch", "WalknetConfig", "prepare", "run", "walk_metrics"]
