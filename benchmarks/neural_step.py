@@ -284,13 +284,13 @@ def nonspiking_case(n: int, seed: int) -> dict | str:
     def step(current: np.ndarray) -> None:
         sns.step_inplace(network, state, current, dt)  # state.u is the output
 
-    args = (c_mem, g_mem, pre, post, g_max, delta_e, e_lo, e_hi, inputs, dt)
-    peer_setup = {"numba_reference_loop": lambda: peers.prepare_numba_reference_nonspiking(*args)}
+    case = peers.NonSpikingCase(c_mem, g_mem, pre, post, g_max, delta_e, e_lo, e_hi, inputs, dt)
+    peer_setup = {"numba_reference_loop": lambda: peers.prepare_numba_reference_nonspiking(case)}
     for target in ("numpy", "cython"):
         peer_setup[f"brian2_{target}"] = lambda target=target: peers.prepare_brian2_nonspiking(
-            *args, target
+            case, target
         )
-    peer_setup["sns_toolbox_numpy"] = lambda: peers.prepare_sns_toolbox_nonspiking(*args)
+    peer_setup["sns_toolbox_numpy"] = lambda: peers.prepare_sns_toolbox_nonspiking(case)
     return {
         "case": f"nonspiking_{n}",
         "description": (

@@ -27,6 +27,7 @@ import gc
 import time
 import warnings
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -132,6 +133,42 @@ def _brian2_runner(
     return Runner(run, {"target": target})
 
 
+def _prepare_brian2(
+    build: Callable[[object], tuple[object, list]],
+    inputs: np.ndarray,
+    output_name: str,
+    dt_ms: float,
+    target: str,
+    warmup: int,
+) -> Runner | str:
+    """A Brian2 case: ``build(b2)`` in a fresh scope, then its closed loop as a :class:`Runner`.
+
+    Args:
+        build: Makes the network in the scope set up here (clock ``dt_ms``); returns the
+            group whose ``I`` is set and ``output_name`` read each step, and every object of
+            the network.
+        inputs: (rows, n) input rows, row ``k % rows`` at step ``k``.
+        output_name: Variable of the group read after each step.
+        dt_ms: Step, ms.
+        target: Brian2 code generation target ("numpy" or "cython").
+        warmup: Steps run (untimed) before the runner is returned.
+
+    Returns:
+        The runner, or why Brian2 cannot run the case.
+    """
+    try:
+        b2 = _brian2()
+    except ImportError:
+        return "brian2 is not installed"
+    try:
+        b2.start_scope()
+        b2.defaultclock.dt = dt_ms * b2.ms
+        group, objects = build(b2)
+        return _brian2_runner(b2, objects, inputs, group, "I", output_name, dt_ms, target, warmup)
+    except Exception as error:  # e.g. no working compiler for the cython target
+        return _error(error)
+
+
 def prepare_brian2_izhikevich(
     a: np.ndarray,
     b: np.ndarray,
@@ -147,13 +184,8 @@ def prepare_brian2_izhikevich(
     warmup: int = 20,
 ) -> Runner | str:
     """Izhikevich neurons, exponential current synapses (Euler decay), input set, v read."""
-    try:
-        b2 = _brian2()
-    except ImportError:
-        return "brian2 is not installed"
-    try:
-        b2.start_scope()
-        b2.defaultclock.dt = dt_ms * b2.ms
+
+    def build(b2) -> tuple[object, list]:
         n = a.size
         # Literal constants, as in tests/neural_engine/test_against_brian2.py.
         equations = f"""
@@ -175,9 +207,9 @@ def prepare_brian2_izhikevich(
         synapses = b2.Synapses(group, group, "w : 1 (constant)", on_pre="Isyn_post += w")
         synapses.connect(i=pre, j=post)
         synapses.w = weights
-        return _brian2_runner(b2, [group, synapses], inputs, group, "I", "v", dt_ms, target, warmup)
-    except Exception as error:  # e.g. no working compiler for the cython target
-        return _error(error)
+        return group, [group, synapses]
+
+    return _prepare_brian2(build, inputs, "v", dt_ms, target, warmup)
 
 
 def prepare_brian2_alpha_lattice(
@@ -205,13 +237,8 @@ def prepare_brian2_alpha_lattice(
     a function of time since a spike). Brian2 has no two-half-step scheme: ``method="euler"``
     (the same cost per step).
     """
-    try:
-        b2 = _brian2()
-    except ImportError:
-        return "brian2 is not installed"
-    try:
-        b2.start_scope()
-        b2.defaultclock.dt = dt_ms * b2.ms
+
+    def build(b2) -> tuple[object, list]:
         n = inputs.shape[1]
         equations = f"""
             dv/dt = ({k2!r}*v**2 + {k1!r}*v + {k0!r} - u + I + Isyn)/ms : 1
@@ -239,68 +266,70 @@ def prepare_brian2_alpha_lattice(
         synapses.w = weights
         synapses.tau = tau_ms * b2.ms
         synapses.tlast = -1e9 * b2.second  # no spike yet: the current underflows to 0
-        return _brian2_runner(b2, [group, synapses], inputs, group, "I", "v", dt_ms, target, warmup)
-    except Exception as error:
-        return _error(error)
+        return group, [group, synapses]
+
+    return _prepare_brian2(build, inputs, "v", dt_ms, target, warmup)
+
+
+@dataclass(frozen=True, eq=False)
+class NonSpikingCase:
+    """A non-spiking case as plain arrays, the same for every simulator that runs it.
+
+    Attributes:
+        c_mem: Membrane capacitance of every neuron, nF.
+        g_mem: Membrane conductance of every neuron, uS.
+        pre: (S,) presynaptic neuron of each graded synapse.
+        post: (S,) postsynaptic neuron of each synapse.
+        g_max: (S,) maximal conductances, uS.
+        delta_e: (S,) reversal potentials relative to rest, mV.
+        e_lo: Presynaptic voltage where every synapse starts to conduct, mV.
+        e_hi: Presynaptic voltage where every synapse saturates, mV.
+        inputs: (rows, n) applied currents, row ``k % rows`` at step ``k``, nA.
+        dt_ms: Step, ms.
+    """
+
+    c_mem: float
+    g_mem: float
+    pre: np.ndarray
+    post: np.ndarray
+    g_max: np.ndarray
+    delta_e: np.ndarray
+    e_lo: float
+    e_hi: float
+    inputs: np.ndarray
+    dt_ms: float
 
 
 def prepare_brian2_nonspiking(
-    c_mem: float,
-    g_mem: float,
-    pre: np.ndarray,
-    post: np.ndarray,
-    g_max: np.ndarray,
-    delta_e: np.ndarray,
-    e_lo: float,
-    e_hi: float,
-    inputs: np.ndarray,
-    dt_ms: float,
-    target: str = "numpy",
-    warmup: int = 20,
+    case: NonSpikingCase, target: str = "numpy", warmup: int = 20
 ) -> Runner | str:
     """Leaky non-spiking neurons with graded synapses (a summed variable), U read each step."""
-    try:
-        b2 = _brian2()
-    except ImportError:
-        return "brian2 is not installed"
-    try:
-        b2.start_scope()
-        b2.defaultclock.dt = dt_ms * b2.ms
-        n = inputs.shape[1]
+
+    def build(b2) -> tuple[object, list]:
+        n = case.inputs.shape[1]
         equations = f"""
-            dU/dt = (-{g_mem!r}*U + I + Isyn)/({c_mem!r}*ms) : 1
+            dU/dt = (-{case.g_mem!r}*U + I + Isyn)/({case.c_mem!r}*ms) : 1
             I : 1
             Isyn : 1
         """
         group = b2.NeuronGroup(n, equations, method="euler")
-        activation = f"clip((U_pre - {e_lo!r})/({e_hi - e_lo!r}), 0, 1)"
+        activation = f"clip((U_pre - {case.e_lo!r})/({case.e_hi - case.e_lo!r}), 0, 1)"
         model = f"""
             g : 1 (constant)
             dE : 1 (constant)
             Isyn_post = g*{activation}*(dE - U_post) : 1 (summed)
         """
         synapses = b2.Synapses(group, group, model)
-        synapses.connect(i=pre, j=post)
-        synapses.g = g_max
-        synapses.dE = delta_e
-        return _brian2_runner(b2, [group, synapses], inputs, group, "I", "U", dt_ms, target, warmup)
-    except Exception as error:
-        return _error(error)
+        synapses.connect(i=case.pre, j=case.post)
+        synapses.g = case.g_max
+        synapses.dE = case.delta_e
+        return group, [group, synapses]
+
+    return _prepare_brian2(build, case.inputs, "U", case.dt_ms, target, warmup)
 
 
 def prepare_sns_toolbox_nonspiking(
-    c_mem: float,
-    g_mem: float,
-    pre: np.ndarray,
-    post: np.ndarray,
-    g_max: np.ndarray,
-    delta_e: np.ndarray,
-    e_lo: float,
-    e_hi: float,
-    inputs: np.ndarray,
-    dt_ms: float,
-    warmup: int = 20,
-    max_neurons: int = 2000,
+    case: NonSpikingCase, warmup: int = 20, max_neurons: int = 2000
 ) -> Runner | str:
     """SNS-Toolbox numpy backend: one population, the synapses as connection matrices.
 
@@ -316,30 +345,32 @@ def prepare_sns_toolbox_nonspiking(
             from sns_toolbox.neurons import NonSpikingNeuron
     except ImportError:
         return "sns_toolbox is not installed"
-    n = inputs.shape[1]
+    n = case.inputs.shape[1]
     if n > max_neurons:
         return f"its numpy backend stores dense {n} x {n} matrices (~{8 * n * n / 1e9:.1f} GB each)"
     # SNS-Toolbox integrates dU/dt = (G/C)(...): C G as its capacitance gives dU/dt = (...)/C.
-    neuron = NonSpikingNeuron(membrane_capacitance=c_mem * g_mem, membrane_conductance=g_mem)
+    neuron = NonSpikingNeuron(
+        membrane_capacitance=case.c_mem * case.g_mem, membrane_conductance=case.g_mem
+    )
     network = Network()
     network.add_population(neuron, [n], name="population")
     conductance = np.zeros((n, n))  # (destination, source)
     reversal = np.zeros((n, n))
-    np.add.at(conductance, (post, pre), g_max)
-    reversal[post, pre] = delta_e
+    np.add.at(conductance, (case.post, case.pre), case.g_max)
+    reversal[case.post, case.pre] = case.delta_e
     connection = NonSpikingMatrixConnection(
         max_conductance=conductance,
         reversal_potential=reversal,
-        e_lo=np.full((n, n), e_lo),
-        e_hi=np.full((n, n), e_hi),
+        e_lo=np.full((n, n), case.e_lo),
+        e_hi=np.full((n, n), case.e_hi),
     )
     network.add_connection(connection, "population", "population")
     network.add_input("population", size=n)
     network.add_output("population")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        model = network.compile(backend="numpy", dt=dt_ms)
-    run = timed(model, list(inputs))  # model(row) returns the outputs: the read
+        model = network.compile(backend="numpy", dt=case.dt_ms)
+    run = timed(model, list(case.inputs))  # model(row) returns the outputs: the read
     run(warmup)
     return Runner(run)
 
@@ -415,36 +446,26 @@ def _reference_nonspiking_step(
         u[i] += dt * du[i]
 
 
-def prepare_numba_reference_nonspiking(
-    c_mem: float,
-    g_mem: float,
-    pre: np.ndarray,
-    post: np.ndarray,
-    g_max: np.ndarray,
-    delta_e: np.ndarray,
-    e_lo: float,
-    e_hi: float,
-    inputs: np.ndarray,
-    dt_ms: float,
-    warmup: int = 20,
-) -> Runner:
+def prepare_numba_reference_nonspiking(case: NonSpikingCase, warmup: int = 20) -> Runner:
     """A plain hand-written numba Euler step over postsynaptic CSR (no checks) per step."""
-    n = inputs.shape[1]
-    order = np.argsort(post, kind="stable")
+    n = case.inputs.shape[1]
+    order = np.argsort(case.post, kind="stable")
     in_ptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(post, minlength=n), out=in_ptr[1:])
-    in_pre = np.ascontiguousarray(pre[order])
-    g = np.ascontiguousarray(g_max[order])
-    de = np.ascontiguousarray(delta_e[order])
+    np.cumsum(np.bincount(case.post, minlength=n), out=in_ptr[1:])
+    in_pre = np.ascontiguousarray(case.pre[order])
+    g = np.ascontiguousarray(case.g_max[order])
+    de = np.ascontiguousarray(case.delta_e[order])
     u = np.zeros(n)
     du = np.zeros(n)
-    inv_range = 1.0 / (e_hi - e_lo)
+    # Plain locals: the step closure reads them on every call.
+    c_mem, g_mem, e_lo, dt_ms = case.c_mem, case.g_mem, case.e_lo, case.dt_ms
+    inv_range = 1.0 / (case.e_hi - e_lo)
 
     def step(current: np.ndarray) -> None:
         _reference_nonspiking_step(
             current, u, du, in_ptr, in_pre, g, de, c_mem, g_mem, e_lo, inv_range, dt_ms
         )  # u is the output
 
-    run = timed(step, list(inputs))
+    run = timed(step, list(case.inputs))
     run(warmup)
     return Runner(run)

@@ -401,3 +401,12 @@ def test_synapses_of_one_presynaptic_neuron_share_one_activation():
     e_hi[0] = 30.0
     mixed = sns.sns_network(sns.SNSParams(n_neurons=n), pre, post, 0.1, 50.0, e_hi=e_hi)
     assert mixed._kernel_args[1].shape[0] == n + 1
+
+
+def test_per_neuron_initial_values_broadcast_over_a_batch():
+    network = sns.sns_network(sns.SNSParams(n_neurons=3, g_nap=1.0), [0], [1], 0.5, 50.0)
+    state = sns.initial_state(network, u=[1.0, 2.0, 3.0], h=[0.1, 0.2, 0.3], batch_size=2)
+    np.testing.assert_array_equal(state.u, [[1.0, 2.0, 3.0]] * 2)
+    np.testing.assert_array_equal(state.h, [[0.1, 0.2, 0.3]] * 2)
+    sns.step_inplace(network, state, np.zeros(3), 0.1)
+    np.testing.assert_array_equal(state.u[0], state.u[1])

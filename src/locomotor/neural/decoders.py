@@ -58,8 +58,11 @@ import numpy as np
 import numpy.typing as npt
 
 from locomotor.neural.validation import (
+    broadcast_finite,
+    broadcasts_to,
     count,
     enum_member,
+    finite_signal,
     float_array,
     item_floats,
     optional_count,
@@ -111,32 +114,14 @@ def _check_limits(lower: np.ndarray, upper: np.ndarray) -> None:
         )
 
 
-def _pair_signal(name: str, value: npt.ArrayLike, n: int) -> np.ndarray:
-    """Float array (..., n, 2) of finite values, or ValueError naming ``name``."""
-    array = float_array(name, value)
-    if array.ndim < 2 or array.shape[-2:] != (n, 2):
-        raise ValueError(f"{name}: expected shape (..., {n}, 2), got {array.shape}")
-    if not np.isfinite(array).all():
-        raise ValueError(f"{name}: expected finite values, got {value!r}")
-    return array
-
-
 def _batch_shape(name: str, batch_size: int | None) -> tuple[int, ...]:
     batch_size = optional_count(name, batch_size)
     return () if batch_size is None else (batch_size,)
 
 
 def _broadcast(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
-    array = float_array(name, value)
-    try:
-        result = np.array(np.broadcast_to(array, shape), order="C")
-    except ValueError:
-        raise ValueError(
-            f"{name}: expected a value broadcastable to {shape}, got shape {array.shape}"
-        ) from None
-    if not np.isfinite(result).all():
-        raise ValueError(f"{name}: expected finite values, got {value!r}")
-    return result
+    """A fresh C-contiguous float64 array: ``value`` broadcast to ``shape``, finite."""
+    return np.array(broadcast_finite(name, value, shape), order="C")
 
 
 def _check_within(name: str, angle: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
@@ -246,17 +231,10 @@ def spike_rate_step_inplace(
     if state.ndim < 2 or state.shape[-2:] != (n, 3):
         raise ValueError(f"state: expected shape (..., {n}, 3), got {state.shape}")
     dt = positive_float("dt", dt, unit="s")
-    counts = _pair_signal("spike_counts", spike_counts, n)
+    counts = finite_signal("spike_counts", spike_counts, (n, 2))
     if (counts < 0.0).any():
         raise ValueError(f"spike_counts: expected counts >= 0, got {spike_counts!r}")
-    try:
-        fits = np.broadcast_shapes(counts.shape, state.shape[:-1] + (2,)) == (
-            *state.shape[:-1],
-            2,
-        )
-    except ValueError:
-        fits = False
-    if not fits:
+    if not broadcasts_to(counts.shape, (*state.shape[:-1], 2)):
         raise ValueError(
             f"spike_counts: expected a shape broadcastable to {(*state.shape[:-1], 2)}, got "
             f"{counts.shape}"
@@ -413,7 +391,8 @@ def mn_commands(
     Raises:
         ValueError: On a wrong shape or non-finite voltages.
     """
-    u = np.clip(_pair_signal("voltage_mv", voltage_mv, params.n_joints), 0.0, params.range_mv)
+    voltage = finite_signal("voltage_mv", voltage_mv, (params.n_joints, 2))
+    u = np.clip(voltage, 0.0, params.range_mv)
     angle_gain, speed_offset, speed_slope = params._coefficients
     extensor, flexor = u[..., 0], u[..., 1]
     angle = params.rest_angle_rad + angle_gain * (extensor - flexor)
@@ -466,11 +445,7 @@ def servo_step_inplace(
         raise ValueError(f"angle_rad: expected shape (..., {params.n_joints}), got {angle.shape}")
     dt = positive_float("dt", dt, unit="s")
     target, speed = mn_commands(params, voltage_mv)
-    try:
-        fits = np.broadcast_shapes(target.shape, angle.shape) == angle.shape
-    except ValueError:
-        fits = False
-    if not fits:
+    if not broadcasts_to(target.shape, angle.shape):
         raise ValueError(
             f"voltage_mv: expected a shape broadcastable to {(*angle.shape, 2)}, got "
             f"{np.shape(voltage_mv)}"

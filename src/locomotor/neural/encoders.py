@@ -43,9 +43,11 @@ import numpy as np
 import numpy.typing as npt
 
 from locomotor.neural.validation import (
+    broadcast_finite,
+    broadcasts_to,
     count,
     enum_member,
-    float_array,
+    finite_signal,
     item_floats,
     optional_count,
     positive_float,
@@ -97,12 +99,7 @@ def _positive_values(name: str, value: object, n: int, item: str) -> np.ndarray:
 
 def _signal(name: str, value: npt.ArrayLike, n: int) -> np.ndarray:
     """Float array (..., n) of finite values, or ValueError naming ``name``."""
-    array = float_array(name, value)
-    if array.ndim == 0 or array.shape[-1] != n:
-        raise ValueError(f"{name}: expected shape (..., {n}), got {array.shape}")
-    if not np.isfinite(array).all():
-        raise ValueError(f"{name}: expected finite values, got {value!r}")
-    return array
+    return finite_signal(name, value, (n,))
 
 
 # --------------------------------------------------------------------------------------------
@@ -274,16 +271,7 @@ def strain_state(
     batch_size = optional_count("batch_size", batch_size)
     n = params.n_channels
     shape = (n,) if batch_size is None else (batch_size, n)
-    array = float_array("load", load)
-    try:
-        state = np.array(np.broadcast_to(array, shape), order="C")
-    except ValueError:
-        raise ValueError(
-            f"load: expected a value broadcastable to {shape}, got shape {array.shape}"
-        ) from None
-    if not np.isfinite(state).all():
-        raise ValueError(f"load: expected finite values, got {load!r}")
-    return state
+    return np.array(broadcast_finite("load", load, shape), order="C")
 
 
 def strain_step_inplace(
@@ -305,11 +293,7 @@ def strain_step_inplace(
         raise ValueError(f"state: expected shape (..., {params.n_channels}), got {state.shape}")
     fraction = params.update_fraction(dt)
     u = _signal("load", load, params.n_channels)
-    try:
-        fits = np.broadcast_shapes(u.shape, state.shape) == state.shape
-    except ValueError:
-        fits = False
-    if not fits:
+    if not broadcasts_to(u.shape, state.shape):
         raise ValueError(f"load: expected a shape broadcastable to {state.shape}, got {u.shape}")
     state += fraction * (u - state)
 

@@ -68,11 +68,18 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from types import MappingProxyType
+from typing import ClassVar
 
 import numba
 import numpy as np
 import numpy.typing as npt
 
+from locomotor.neural.populations import (
+    PopulationParams,
+    neurons_only_network,
+    per_neuron_fields,
+    store_fields,
+)
 from locomotor.neural.synapses import (
     _E,
     _KIND_ALPHA,
@@ -97,11 +104,12 @@ from locomotor.neural.synapses import (
     _replacement_table,
 )
 from locomotor.neural.validation import (
+    broadcast_finite,
     coerce_fields,
-    count,
+    currents_3d,
     enum_member,
     finite_float,
-    float_array,
+    first_non_finite,
     item_floats,
     one_of,
     optional_count,
@@ -146,11 +154,6 @@ _HALF_STEP_V = 1
 # Rows of the field-major (8, n) parameter array the kernels read, in _FIELDS order.
 _N_COLUMNS = 8
 _FIELDS = ("a", "b", "c", "d", "k2", "k1", "k0", "v_peak")
-
-# Kinds of bad value the kernels report (status = 3 * flat_index + kind).
-_BAD_CURRENT = 0
-_BAD_V = 1
-_BAD_U = 2
 
 _FLOAT64 = np.dtype(np.float64)
 
@@ -289,7 +292,7 @@ def preset(name: IzhikevichPreset | str) -> IzhikevichCell:
 
 
 @dataclass(frozen=True, eq=False)
-class IzhikevichParams:
+class IzhikevichParams(PopulationParams):
     """Parameters of a population of Izhikevich neurons (see :class:`IzhikevichCell`).
 
     Each field is a scalar (shared) or an (n,) array (one value per neuron); all are stored as
@@ -317,17 +320,13 @@ class IzhikevichParams:
     v_peak: np.ndarray = 30.0  # type: ignore[assignment]
     n_neurons: int | None = None
     _columns: np.ndarray = field(init=False, repr=False)
+    _per_neuron: ClassVar[tuple[str, ...]] = _FIELDS
 
     def __post_init__(self) -> None:
-        arrays = {name: float_array(name, getattr(self, name)) for name in _FIELDS}
-        n = self.n_neurons
-        if n is None:  # the first per-neuron field sets the size, 1 if all are scalars
-            n = next((a.shape[0] for a in arrays.values() if a.ndim == 1 and a.size), 1)
-        n = count("n_neurons", n)  # an inferred size is always valid: only a given one fails
+        arrays, n = per_neuron_fields(self, _FIELDS)
         # One row per field (field-major): the kernels read each field as a contiguous column.
         columns = np.empty((_N_COLUMNS, n))
         for column, name in enumerate(_FIELDS):
-            arrays[name] = item_floats(name, arrays[name], n, item="neuron")
             columns[column] = arrays[name]
         # Checked after every field's shape and finiteness, so those errors come first.
         require_each("k2", arrays["k2"], arrays["k2"] > 0.0, "values > 0", "neuron")
@@ -338,9 +337,7 @@ class IzhikevichParams:
                 f"c: expected values < v_peak, got c = {arrays['c'][bad]!r} >= v_peak = "
                 f"{arrays['v_peak'][bad]!r} at neuron {bad}"
             )
-        for name in _FIELDS:
-            object.__setattr__(self, name, read_only(arrays[name]))
-        object.__setattr__(self, "n_neurons", n)
+        store_fields(self, arrays, n)
         object.__setattr__(self, "_columns", read_only(columns))
 
     @classmethod
@@ -380,25 +377,6 @@ class IzhikevichParams:
         """
         cell = name if isinstance(name, IzhikevichCell) else preset(name)
         return cls(**{key: getattr(cell, key) for key in _FIELDS}, n_neurons=n_neurons)
-
-    @staticmethod
-    def concatenate(*populations: IzhikevichParams) -> IzhikevichParams:
-        """Join populations, in order, into one heterogeneous population.
-
-        Args:
-            *populations: Populations to join.
-
-        Returns:
-            The joined parameters.
-
-        Raises:
-            ValueError: If no population is given.
-        """
-        if not populations:
-            raise ValueError("populations: expected at least one population, got none")
-        return IzhikevichParams(
-            **{name: np.concatenate([getattr(p, name) for p in populations]) for name in _FIELDS}
-        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -495,14 +473,7 @@ def _as_network(model: Model) -> IzhikevichNetwork:
     if isinstance(model, IzhikevichNetwork):
         return model
     if isinstance(model, IzhikevichParams):
-        cached = _NEURONS_ONLY.get(id(model))
-        if cached is not None and cached[0] is model:
-            return cached[1]
-        network = IzhikevichNetwork(model)
-        if len(_NEURONS_ONLY) > 64:
-            _NEURONS_ONLY.clear()
-        _NEURONS_ONLY[id(model)] = (model, network)
-        return network
+        return neurons_only_network(model, IzhikevichNetwork, _NEURONS_ONLY)
     raise ValueError(f"params: expected IzhikevichParams or IzhikevichNetwork, got {model!r}")
 
 
@@ -621,6 +592,15 @@ class IzhikevichState:
         )
 
 
+def _as_float64(name: str, value: object) -> np.ndarray:
+    """``value`` as float64, for :func:`initial_state`: no ``float_array``, on purpose.
+
+    numpy's own error passes on, so that a value that is no number is reported as not
+    broadcastable (a ValueError) or raises numpy's TypeError, as it always has here.
+    """
+    return np.asarray(value, dtype=np.float64)
+
+
 def initial_state(
     params: Model,
     *,
@@ -648,19 +628,11 @@ def initial_state(
     n = neurons.n_neurons
     batch_size = optional_count("batch_size", batch_size)
     shape = (n,) if batch_size is None else (batch_size, n)
-    arrays = {}
-    for name, value in (("v", v), ("u", u)):
-        if value is None:
-            continue
-        try:
-            array = np.broadcast_to(np.asarray(value, dtype=np.float64), shape)
-        except ValueError:
-            raise ValueError(
-                f"{name}: expected a value broadcastable to {shape}, got shape {np.shape(value)}"
-            ) from None
-        if not np.isfinite(array).all():
-            raise ValueError(f"{name}: expected finite values, got {value!r}")
-        arrays[name] = np.array(array)
+    arrays = {
+        name: np.array(broadcast_finite(name, value, shape, _as_float64))
+        for name, value in (("v", v), ("u", u))
+        if value is not None
+    }
     v_array = arrays.get("v", np.broadcast_to(resting_potential(neurons), shape).copy())
     u_array = arrays.get("u", neurons.b * v_array)
     n_channels = network.n_channels
@@ -737,22 +709,6 @@ _REPLACE_STEPS = 512
 # Runs are used when there are at most n / _RUN_LENGTH of them (the neurons of a population
 # built from a few presets, or concatenated from homogeneous ones, come in long runs).
 _RUN_LENGTH = 16
-
-
-@numba.njit(cache=True)
-def _first_bad(v, u, current):  # pragma: no cover - compiled
-    """Status of the first non-finite current, v or u (3 * flat index + kind), else -1."""
-    n = v.shape[1]
-    for b in range(v.shape[0]):
-        cb = current[0] if current.shape[0] == 1 else current[b]
-        for i in range(n):
-            if not math.isfinite(cb[i]):
-                return 3 * (b * n + i) + _BAD_CURRENT
-            if not math.isfinite(v[b, i]):
-                return 3 * (b * n + i) + _BAD_V
-            if not math.isfinite(u[b, i]):
-                return 3 * (b * n + i) + _BAD_U
-    return -1
 
 
 # ``x - x`` is 0 for a finite ``x`` and NaN for an infinite or NaN one: the finite checks
@@ -863,22 +819,13 @@ def _neuron_range(
     since = since[start:stop]
     a, b, c, d, k2, k1, k0, peak = p
     n_fired = 0
-    if half_step:
-        for i in range(v.shape[0]):
-            since[i] += dt
-            v[i], u[i], fired = _update(
-                v[i], u[i], total[i], a, b, c, d, k2, k1, k0, peak, dt, True
-            )
-            spiked[i] = fired
-            n_fired += fired
-    else:
-        for i in range(v.shape[0]):
-            since[i] += dt
-            v[i], u[i], fired = _update(
-                v[i], u[i], total[i], a, b, c, d, k2, k1, k0, peak, dt, False
-            )
-            spiked[i] = fired
-            n_fired += fired
+    for i in range(v.shape[0]):
+        since[i] += dt
+        v[i], u[i], fired = _update(
+            v[i], u[i], total[i], a, b, c, d, k2, k1, k0, peak, dt, half_step
+        )
+        spiked[i] = fired
+        n_fired += fired
     return n_fired
 
 
@@ -887,54 +834,33 @@ def _neuron_columns(total, v, u, spiked, since, p, dt, half_step):  # pragma: no
     """Advance every neuron of one copy, parameters ``p`` per neuron; returns the spikes."""
     a, b, c, d, k2, k1, k0, peak = p
     n_fired = 0
-    if half_step:
-        for i in range(v.shape[0]):
-            since[i] += dt
-            v[i], u[i], fired = _update(
-                v[i],
-                u[i],
-                total[i],
-                a[i],
-                b[i],
-                c[i],
-                d[i],
-                k2[i],
-                k1[i],
-                k0[i],
-                peak[i],
-                dt,
-                True,
-            )
-            spiked[i] = fired
-            n_fired += fired
-    else:
-        for i in range(v.shape[0]):
-            since[i] += dt
-            v[i], u[i], fired = _update(
-                v[i],
-                u[i],
-                total[i],
-                a[i],
-                b[i],
-                c[i],
-                d[i],
-                k2[i],
-                k1[i],
-                k0[i],
-                peak[i],
-                dt,
-                False,
-            )
-            spiked[i] = fired
-            n_fired += fired
+    for i in range(v.shape[0]):
+        since[i] += dt
+        v[i], u[i], fired = _update(
+            v[i],
+            u[i],
+            total[i],
+            a[i],
+            b[i],
+            c[i],
+            d[i],
+            k2[i],
+            k1[i],
+            k0[i],
+            peak[i],
+            dt,
+            half_step,
+        )
+        spiked[i] = fired
+        n_fired += fired
     return n_fired
 
 
 @numba.njit(cache=True, inline="always")
-def _neurons(
+def _neurons_by_method(
     total, v, u, spiked, since, columns, runs, bounds, dt, half_step
 ):  # pragma: no cover - compiled
-    """Advance every neuron of one copy (per run of identical neurons if any); the spikes."""
+    """:func:`_neurons` for a ``half_step`` that is a compile-time constant (see there)."""
     if bounds.shape[0] == 0:
         return _neuron_columns(total, v, u, spiked, since, columns, dt, half_step)
     n_fired = 0
@@ -954,6 +880,19 @@ def _neurons(
         stop = bounds[r + 1]
         n_fired += _neuron_range(total, v, u, spiked, since, start, stop, p, dt, half_step)
     return n_fired
+
+
+@numba.njit(cache=True, inline="always")
+def _neurons(
+    total, v, u, spiked, since, columns, runs, bounds, dt, half_step
+):  # pragma: no cover - compiled
+    """Advance every neuron of one copy (per run of identical neurons if any); the spikes."""
+    # The neuron loops inline _update, whose method branch must be a compile-time constant
+    # for them to vectorise: each call below inlines the loops with a literal, so the
+    # run-time flag is tested once per copy, outside them.
+    if half_step:
+        return _neurons_by_method(total, v, u, spiked, since, columns, runs, bounds, dt, True)
+    return _neurons_by_method(total, v, u, spiked, since, columns, runs, bounds, dt, False)
 
 
 @numba.njit(cache=True, inline="always")
@@ -988,7 +927,7 @@ def _advance(
         for b in range(n_copies):
             row = current[0] if current.shape[0] == 1 else current[b]
             if not _all_finite(row, v_all[b], u_all[b]):
-                return _first_bad(v_all, u_all, current)
+                return first_non_finite(v_all, u_all, current)
     address = network_table[base + _N_COLUMNS_ADDRESS]
     columns = (
         _f64(address, n),
@@ -1017,7 +956,7 @@ def _advance(
         s0_2d = _f64_2d(state_table[_S_S0] + 8 * b * size, n, n_channels)
         s1_2d = _f64_2d(state_table[_S_S1] + 8 * b * size, n, n_channels)
         if not _gather(row, v, u, total, s0_2d, s1_2d, kinds):
-            return _first_bad(v_all, u_all, current)  # only a single copy gets here
+            return first_non_finite(v_all, u_all, current)  # only a single copy gets here
         if flat_kind >= 0:
             _add_rest(total, s0_2d, s1_2d, flat_kind)
             _decay_flat(s0, s1, flat_kind, slot_q, slot_h)
@@ -1045,10 +984,11 @@ def _factors(state_table, network_table, dt):  # pragma: no cover - compiled
     return q, h
 
 
-@numba.njit(cache=True)
-def _step_kernel(current, state_table, network_table, dt, method):  # pragma: no cover - compiled
-    """One step of every copy; current (1|B, n). Returns -1 or a bad-value status."""
-    q, h = _factors(state_table, network_table, dt)
+@numba.njit(cache=True, inline="always")
+def _advance_unbound(
+    current, state_table, network_table, q, h, dt, method
+):  # pragma: no cover - compiled
+    """:func:`_advance` outside a stepper: its own network table, no flat decay, no alpha table."""
     none = q[:0]
     return _advance(
         current,
@@ -1064,6 +1004,13 @@ def _step_kernel(current, state_table, network_table, dt, method):  # pragma: no
         none,
         (none, none, none, 0.0),
     )
+
+
+@numba.njit(cache=True)
+def _step_kernel(current, state_table, network_table, dt, method):  # pragma: no cover - compiled
+    """One step of every copy; current (1|B, n). Returns -1 or a bad-value status."""
+    q, h = _factors(state_table, network_table, dt)
+    return _advance_unbound(current, state_table, network_table, q, h, dt, method)
 
 
 @numba.njit(cache=True)
@@ -1127,23 +1074,9 @@ def _simulate_kernel(
     u = numba.carray(_as_pointer(state_table[_S_U]), (n_copies, n), dtype=np.float64)
     spiked = numba.carray(_as_pointer(state_table[_S_SPIKED]), (n_copies, n), dtype=np.bool_)
     q, h = _factors(state_table, network_table, dt)
-    none = q[:0]
     record = v_out.shape[0] > 0
     for s in range(currents.shape[0]):
-        status = _advance(
-            currents[s],
-            state_table,
-            network_table,
-            0,
-            q,
-            h,
-            dt,
-            method,
-            -1,
-            none,
-            none,
-            (none, none, none, 0.0),
-        )
+        status = _advance_unbound(currents[s], state_table, network_table, q, h, dt, method)
         if status >= 0:
             return status, s
         spikes_out[s] = spiked
@@ -1160,6 +1093,7 @@ def _simulate_kernel(
 
 def _raise_bad(status: int, batch_shape: tuple[int, ...], n: int, step: int | None = None) -> None:
     raise_non_finite(status, ("current", "state.v", "state.u"), batch_shape, n, step)
+
 
 def _check_state(network: IzhikevichNetwork, state: IzhikevichState) -> None:
     if not isinstance(state, IzhikevichState):
@@ -1444,19 +1378,7 @@ def simulate(
     _check_state(network, state)
     n = state.n_neurons
     batch_shape = state.batch_shape
-    try:
-        currents = np.asarray(current, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"current: expected real numbers, got {current!r}") from None
-    if currents.ndim == 2 and currents.shape[1] in (1, n):
-        currents = np.broadcast_to(currents, (currents.shape[0], n))[:, None, :]
-    elif not (currents.ndim == 3 and batch_shape and currents.shape[1:] == (*batch_shape, n)):
-        raise ValueError(
-            f"current: expected shape (T, {n}), (T, 1)"
-            + (f" or (T, {batch_shape[0]}, {n})" if batch_shape else "")
-            + f", got {currents.shape}"
-        )
-    currents = np.ascontiguousarray(currents)
+    currents = currents_3d(current, batch_shape, n)
     n_steps = currents.shape[0]
     final = state.copy()
     n_copies = final._views[0].shape[0]

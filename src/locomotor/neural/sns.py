@@ -71,16 +71,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numba
 import numpy as np
 import numpy.typing as npt
 
 from locomotor.neural.integrators import Integrator
+from locomotor.neural.populations import (
+    PopulationParams,
+    neurons_only_network,
+    per_neuron_fields,
+    store_fields,
+)
 from locomotor.neural.projections import Projection
 from locomotor.neural.validation import (
+    broadcast_finite,
     count,
-    float_array,
+    currents_3d,
+    first_non_finite,
     item_floats,
     one_of,
     optional_count,
@@ -149,11 +158,6 @@ _POSITIVE_FIELDS = ("c_mem", "g_mem", "k_m", "k_h", "tau_h_max")
 # Columns of the per-synapse table (postsynaptic CSR order).
 _SYN_G, _SYN_DE = range(2)
 
-# Kinds of bad value the kernels report (status = 3 * flat_index + kind).
-_BAD_CURRENT = 0
-_BAD_U = 1
-_BAD_H = 2
-
 # Scratch rows per copy: RK4 needs slope, stage point and accumulator for u and h.
 _N_WORK = 6
 
@@ -212,7 +216,7 @@ def gate_tau(
 
 
 @dataclass(frozen=True, eq=False)
-class SNSParams:
+class SNSParams(PopulationParams):
     """Parameters of a population of non-spiking neurons, optionally with a NaP channel.
 
     Each field is a scalar (shared) or an (n,) array (one value per neuron); all are stored as
@@ -250,24 +254,18 @@ class SNSParams:
     tau_h_max: np.ndarray = 300.0  # type: ignore[assignment]
     n_neurons: int | None = None
     _table: np.ndarray = field(init=False, repr=False)
+    _per_neuron: ClassVar[tuple[str, ...]] = _FIELDS
 
     def __post_init__(self) -> None:
-        arrays = {name: float_array(name, getattr(self, name)) for name in _FIELDS}
-        n = self.n_neurons
-        if n is None:  # the first per-neuron field sets the size, 1 if all are scalars
-            n = next((a.shape[0] for a in arrays.values() if a.ndim == 1 and a.size), 1)
-        n = count("n_neurons", n)
+        arrays, n = per_neuron_fields(self, _FIELDS)
         table = np.empty((n, len(_FIELDS)))
         for column, name in enumerate(_FIELDS):
-            arrays[name] = item_floats(name, arrays[name], n, item="neuron")
             table[:, column] = arrays[name]
         # Checked after every field's shape and finiteness, so those errors come first.
         for name in _POSITIVE_FIELDS:
             require_each(name, arrays[name], arrays[name] > 0.0, "values > 0", "neuron")
         require_each("g_nap", arrays["g_nap"], arrays["g_nap"] >= 0.0, "values >= 0", "neuron")
-        for name in _FIELDS:
-            object.__setattr__(self, name, read_only(arrays[name]))
-        object.__setattr__(self, "n_neurons", n)
+        store_fields(self, arrays, n)
         object.__setattr__(self, "_table", table)
 
     @property
@@ -286,25 +284,6 @@ class SNSParams:
     def tau_h(self, u: npt.ArrayLike) -> np.ndarray:
         """NaP inactivation time constant ``tau_h(U)`` (ms) of every neuron at ``u``."""
         return gate_tau(u, self.tau_h_max, self.k_h, self.slope_h, self.e_h)
-
-    @staticmethod
-    def concatenate(*populations: SNSParams) -> SNSParams:
-        """Join populations, in order, into one heterogeneous population.
-
-        Args:
-            *populations: Populations to join.
-
-        Returns:
-            The joined parameters.
-
-        Raises:
-            ValueError: If no population is given.
-        """
-        if not populations:
-            raise ValueError("populations: expected at least one population, got none")
-        return SNSParams(
-            **{name: np.concatenate([getattr(p, name) for p in populations]) for name in _FIELDS}
-        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -551,14 +530,7 @@ def _as_network(model: Model) -> SNSNetwork:
     if type(model) is SNSNetwork:
         return model
     if isinstance(model, SNSParams):
-        cached = _NEURONS_ONLY.get(id(model))
-        if cached is not None and cached[0] is model:
-            return cached[1]
-        network = SNSNetwork(model)
-        if len(_NEURONS_ONLY) > 64:
-            _NEURONS_ONLY.clear()
-        _NEURONS_ONLY[id(model)] = (model, network)
-        return network
+        return neurons_only_network(model, SNSNetwork, _NEURONS_ONLY)
     if isinstance(model, SNSNetwork):
         return model
     raise ValueError(f"params: expected SNSParams or SNSNetwork, got {model!r}")
@@ -637,48 +609,25 @@ def initial_state(
     n = network.n_neurons
     batch_size = optional_count("batch_size", batch_size)
     shape = (n,) if batch_size is None else (batch_size, n)
-    arrays: dict[str, np.ndarray] = {}
-    for name, value in (("u", u), ("h", h)):
-        if value is None:
-            continue
-        try:
-            array = np.broadcast_to(float_array(name, value), shape)
-        except ValueError as error:
-            if str(error).startswith(f"{name}:"):
-                raise
-            raise ValueError(
-                f"{name}: expected a value broadcastable to {shape}, got shape {np.shape(value)}"
-            ) from None
-        if not np.isfinite(array).all():
-            raise ValueError(f"{name}: expected finite values, got {value!r}")
-        arrays[name] = np.array(array)
+    arrays = {
+        name: np.array(broadcast_finite(name, value, shape), order="C")
+        for name, value in (("u", u), ("h", h))
+        if value is not None
+    }
     u_array = arrays.get("u", np.zeros(shape))
     h_array = arrays.get("h")
     if h_array is None:
         h_array = np.broadcast_to(network.neurons.h_inf(u_array), shape)
     # Fresh writable C-contiguous copies: the state must never alias the caller's arrays.
-    return SNSState(np.array(u_array, dtype=np.float64), np.array(h_array, dtype=np.float64))
+    return SNSState(
+        np.array(u_array, dtype=np.float64, order="C"),
+        np.array(h_array, dtype=np.float64, order="C"),
+    )
 
 
 # --------------------------------------------------------------------------------------------
 # Kernels
 # --------------------------------------------------------------------------------------------
-
-
-@numba.njit(cache=True)
-def _first_bad(u, h, current):  # pragma: no cover - compiled
-    """Status of the first non-finite current, u or h (3 * flat index + kind), else -1."""
-    n = u.shape[1]
-    for b in range(u.shape[0]):
-        cb = current[0] if current.shape[0] == 1 else current[b]
-        for i in range(n):
-            if not math.isfinite(cb[i]):
-                return 3 * (b * n + i) + _BAD_CURRENT
-            if not math.isfinite(u[b, i]):
-                return 3 * (b * n + i) + _BAD_U
-            if not math.isfinite(h[b, i]):
-                return 3 * (b * n + i) + _BAD_H
-    return -1
 
 
 @numba.njit(cache=True, inline="always")
@@ -792,7 +741,7 @@ def _checked_advance(u, h, current, work, net, dt, method):  # pragma: no cover 
     u, h (B, n); current (1|B, n): one row shared by all copies.
     """
     if not _all_finite(u, h, current):
-        return _first_bad(u, h, current)
+        return first_non_finite(u, h, current)
     for b in range(u.shape[0]):
         cb = current[0] if current.shape[0] == 1 else current[b]
         if method == _EULER:
@@ -991,16 +940,7 @@ def simulate(
     _check_state(network, state)
     n = state.n_neurons
     batch_shape = state.batch_shape
-    currents = float_array("current", current)
-    if currents.ndim == 2 and currents.shape[1] in (1, n):
-        currents = np.broadcast_to(currents, (currents.shape[0], n))[:, None, :]
-    elif not (currents.ndim == 3 and batch_shape and currents.shape[1:] == (*batch_shape, n)):
-        raise ValueError(
-            f"current: expected shape (T, {n}), (T, 1)"
-            + (f" or (T, {batch_shape[0]}, {n})" if batch_shape else "")
-            + f", got {currents.shape}"
-        )
-    currents = np.ascontiguousarray(currents)
+    currents = currents_3d(current, batch_shape, n)
     n_steps = currents.shape[0]
     final = state.copy()
     u2d, h2d = final._views

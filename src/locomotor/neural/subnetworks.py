@@ -367,6 +367,25 @@ def _plain_neurons(n: int, c_mem: float | Sequence[float], g_mem: float, bias=0.
     return SNSParams(c_mem=c_mem, g_mem=g_mem, bias=bias, n_neurons=n)
 
 
+def _two_input_network(
+    names: tuple[str, str, str],
+    first: SynapseDesign,
+    second: SynapseDesign,
+    R: float,
+    c_mem: float,
+    g_mem: float,
+) -> Subnetwork:
+    """Inputs 0 and 1 onto output 2 through ``first`` and ``second``: plain neurons."""
+    return Subnetwork(
+        names,
+        _plain_neurons(3, c_mem, g_mem),
+        (Connection(0, 2, first), Connection(1, 2, second)),
+        (0, 1),
+        2,
+        R,
+    )
+
+
 def transmission_network(
     gain: float,
     *,
@@ -478,14 +497,7 @@ def subtraction_network(
     gain_minus = gain if gain_minus is None else positive_float("gain_minus", gain_minus)
     plus = transmission_synapse(gain, delta_e=delta_e_excitatory, R=R, g_mem=g_mem)
     minus = subtraction_synapse(plus, gain_ratio=gain_minus / gain, delta_e=delta_e_inhibitory)
-    return Subnetwork(
-        ("plus", "minus", "difference"),
-        _plain_neurons(3, c_mem, g_mem),
-        (Connection(0, 2, plus), Connection(1, 2, minus)),
-        (0, 1),
-        2,
-        R,
-    )
+    return _two_input_network(("plus", "minus", "difference"), plus, minus, R, c_mem, g_mem)
 
 
 def division_network(
@@ -517,13 +529,8 @@ def division_network(
     gain = positive_float("gain", gain)
     transmit = transmission_synapse(gain, delta_e=delta_e, R=R, g_mem=g_mem)
     modulate = modulation_synapse(ratio, R=R, g_mem=g_mem)
-    return Subnetwork(
-        ("dividend", "divisor", "quotient"),
-        _plain_neurons(3, c_mem, g_mem),
-        (Connection(0, 2, transmit), Connection(1, 2, modulate)),
-        (0, 1),
-        2,
-        R,
+    return _two_input_network(
+        ("dividend", "divisor", "quotient"), transmit, modulate, R, c_mem, g_mem
     )
 
 

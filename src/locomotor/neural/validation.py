@@ -13,14 +13,21 @@ from collections.abc import Callable, Mapping
 from enum import Enum
 from typing import TypeVar
 
+import numba
 import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "broadcast_finite",
+    "broadcasts_to",
     "coerce_fields",
     "count",
+    "current_2d",
+    "currents_3d",
     "enum_member",
     "finite_float",
+    "finite_signal",
+    "first_non_finite",
     "float_array",
     "generator",
     "index_range",
@@ -31,6 +38,7 @@ __all__ = [
     "optional_count",
     "positive_float",
     "probability",
+    "raise_non_finite",
     "read_only",
     "require_each",
     "same_shape",
@@ -388,6 +396,74 @@ def writable_array(
     return array
 
 
+def broadcast_finite(
+    name: str,
+    value: object,
+    shape: tuple[int, ...],
+    convert: Callable[[str, object], np.ndarray] = float_array,
+) -> np.ndarray:
+    """Check that ``value`` broadcasts to ``shape`` with finite values; return the broadcast.
+
+    Args:
+        name: Field name for the messages.
+        value: Array-like initial value (a scalar, one row, the full shape...).
+        shape: Shape to broadcast to.
+        convert: ``(name, value) -> float64 array``; a ValueError it raises whose message
+            starts with ``"<name>:"`` is passed on, any other as not broadcastable.
+
+    Returns:
+        A read-only broadcast view: copy it before storing it (``np.array(view)`` keeps
+        numpy's ``K`` layout, ``order="C"`` makes it C-contiguous).
+
+    Raises:
+        ValueError: If ``value`` is not convertible, not broadcastable or not finite.
+    """
+    try:
+        array = np.broadcast_to(convert(name, value), shape)
+    except ValueError as error:
+        if str(error).startswith(f"{name}:"):
+            raise
+        raise ValueError(
+            f"{name}: expected a value broadcastable to {shape}, got shape {np.shape(value)}"
+        ) from None
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name}: expected finite values, got {value!r}")
+    return array
+
+
+def broadcasts_to(shape: tuple[int, ...], target: tuple[int, ...]) -> bool:
+    """Whether an array of ``shape`` broadcasts to exactly ``target`` (no larger shape)."""
+    try:
+        return np.broadcast_shapes(shape, target) == target
+    except ValueError:
+        return False
+
+
+def finite_signal(name: str, value: object, trailing: tuple[int, ...]) -> np.ndarray:
+    """Float64 array (..., *trailing) of finite values, any leading axes, or ValueError.
+
+    Args:
+        name: Field name for the messages.
+        value: Array-like signal, e.g. (..., n_joints) angles or (..., n_joints, 2) pairs.
+        trailing: Required last axes.
+
+    Returns:
+        The array (``value`` itself when it already is a float64 array).
+
+    Raises:
+        ValueError: Naming ``name`` if ``value`` is not real, lacks the trailing axes or has
+            a non-finite value.
+    """
+    array = float_array(name, value)
+    # A shape shorter than ``trailing`` has a shorter tail, so it fails the comparison too.
+    if array.shape[-len(trailing) :] != trailing:
+        expected = ", ".join(map(str, ("...", *trailing)))
+        raise ValueError(f"{name}: expected shape ({expected}), got {array.shape}")
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name}: expected finite values, got {value!r}")
+    return array
+
+
 def read_only(array: np.ndarray) -> np.ndarray:
     """Return a private read-only copy, so frozen parameters cannot be mutated through arrays."""
     copy = np.array(array, copy=True)
@@ -417,6 +493,58 @@ def current_2d(current: object, batch_shape: tuple[int, ...], n: int) -> np.ndar
         return current
     expected = f"({n},)" if not batch_shape else f"({n},) or {(*batch_shape, n)}"
     raise ValueError(f"current: expected shape {expected}, got {shape}")
+
+
+def currents_3d(current: object, batch_shape: tuple[int, ...], n: int) -> np.ndarray:
+    """View a series of input currents, one row per step, as (T, 1, n) or (T, B, n) float64.
+
+    Args:
+        current: (T, n) or (T, 1) rows shared by all copies, or (T, B, n) rows per copy.
+        batch_shape: ``()`` for a single copy, ``(B,)`` for B copies.
+        n: Number of neurons.
+
+    Returns:
+        A C-contiguous array: (T, 1, n) for shared rows, (T, B, n) otherwise.
+
+    Raises:
+        ValueError: Naming ``current`` when it is not real or has the wrong shape.
+    """
+    currents = float_array("current", current)
+    if currents.ndim == 2 and currents.shape[1] in (1, n):
+        currents = np.broadcast_to(currents, (currents.shape[0], n))[:, None, :]
+    elif not (currents.ndim == 3 and batch_shape and currents.shape[1:] == (*batch_shape, n)):
+        raise ValueError(
+            f"current: expected shape (T, {n}), (T, 1)"
+            + (f" or (T, {batch_shape[0]}, {n})" if batch_shape else "")
+            + f", got {currents.shape}"
+        )
+    return np.ascontiguousarray(currents)
+
+
+@numba.njit(cache=True)
+def first_non_finite(x, y, current):  # pragma: no cover - compiled
+    """A step kernel's status of the first non-finite input or state value, else -1.
+
+    Copy by copy and neuron by neuron, the current before ``x`` before ``y``; the status is
+    ``3 * (copy * n + neuron) + kind`` with kind 0, 1, 2 for the current, ``x``, ``y``, as
+    :func:`raise_non_finite` reads it. A kernel calls it once a fast pass found a bad value.
+
+    Args:
+        x: (B, n) first state variable.
+        y: (B, n) second state variable.
+        current: (1|B, n) input: one row shared by all copies, or one per copy.
+    """
+    n = x.shape[1]
+    for b in range(x.shape[0]):
+        cb = current[0] if current.shape[0] == 1 else current[b]
+        for i in range(n):
+            if not math.isfinite(cb[i]):
+                return 3 * (b * n + i)
+            if not math.isfinite(x[b, i]):
+                return 3 * (b * n + i) + 1
+            if not math.isfinite(y[b, i]):
+                return 3 * (b * n + i) + 2
+    return -1
 
 
 def raise_non_finite(
