@@ -42,6 +42,13 @@ class Switch(StrEnum):
     OFF = "off"
 
 
+class Sensors(StrEnum):
+    """Which sensors drive the leg networks."""
+
+    REAL = "real"
+    VIRTUAL = "virtual"  # a CPG learned from a real-sensor walk generates the events
+
+
 class Perturb(StrEnum):
     """Disturbance of the walk."""
 
@@ -59,6 +66,10 @@ class WalknetConfig:
         rules: Coordination rules.
         attitude: Attitude controller.
         perturb: Disturbance: none, sideways pushes, or uneven terrain.
+        sensors: ``real``, or ``virtual``: first walk ``learn_s`` with the real sensors,
+            learn the event timing into a CPG, then walk ``duration`` on the CPG's events
+            with the real sensors disconnected.
+        learn_s: Length of the real-sensor walk the virtual sensors learn from, s.
         period_s: Reference step cycle the leg networks are tuned to, s.
         attitude_gain: Current per radian of roll / pitch into the stance legs' CTr pairs.
         push_force_bw: Push force, share of the body weight.
@@ -77,6 +88,8 @@ class WalknetConfig:
     rules: Switch = Switch.ON
     attitude: Switch = Switch.OFF
     perturb: Perturb = Perturb.NONE
+    sensors: Sensors = Sensors.REAL
+    learn_s: float = 10.0
     period_s: float = 0.2
     attitude_gain: float = 1500.0
     push_force_bw: float = 0.5
@@ -103,6 +116,11 @@ class WalknetConfig:
             raise ConfigError(
                 f"warmup_s = {self.warmup_s!r}: expected seconds in [0, duration = "
                 f"{self.duration!r})"
+            )
+        if not (math.isfinite(self.learn_s) and self.learn_s > self.warmup_s + 4 * self.period_s):
+            raise ConfigError(
+                f"learn_s = {self.learn_s!r}: expected more than warmup_s + 4 periods "
+                f"({self.warmup_s + 4 * self.period_s:g} s), enough cycles to learn from"
             )
         if self.push_interval_s <= self.push_duration_s:
             raise ConfigError(
@@ -209,9 +227,11 @@ def walk_metrics(prepared: PreparedWalknet, result: RunResult) -> dict[str, Any]
     fit = fit_to_reference(controller.events, rec.time, rec.joint_pos, controller.reference,
                            warmup)
     blocked = [code for _, _, code in controller.events if code >= 4]
+    path = _path_speed(rec.time, rec.body_pos, times)
     metrics.update(
         speed_m_per_s=summary["speed_m_s"],
         speed_bl_per_s=summary["speed_bl_s"],
+        path_speed_bl_per_s=None if path is None else path / spec.body_length,
         tcs=summary["tcs"],
         falls=summary["falls"],
         max_legs_in_swing=summary["max_legs_in_swing"],
@@ -234,6 +254,23 @@ def walk_metrics(prepared: PreparedWalknet, result: RunResult) -> dict[str, Any]
     return _json_clean(metrics)
 
 
+def _path_speed(
+    times: np.ndarray, body_pos: np.ndarray, cycle_starts: np.ndarray
+) -> float | None:
+    """Walking speed along the path, m/s (None with fewer than 3 cycles).
+
+    The thorax is sampled once per step cycle (at L1's stance onsets, which removes the
+    sway within a step); the speed is the length of that path over its time. Unlike the net
+    forward speed this does not shrink when the walk curves.
+    """
+    if len(cycle_starts) < 3:
+        return None
+    rows = np.searchsorted(times, cycle_starts).clip(0, len(times) - 1)
+    xy = body_pos[rows, :2]
+    length = float(np.linalg.norm(np.diff(xy, axis=0), axis=1).sum())
+    return length / float(times[rows[-1]] - times[rows[0]])
+
+
 def _json_clean(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -242,6 +279,48 @@ def _json_clean(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [_json_clean(v) for v in value]
     return to_jsonable(value)
+
+
+def learn_virtual_sensors(
+    prepared: PreparedWalknet, seed: int, progress: Any = None
+) -> tuple[Any, dict[str, Any]]:
+    """Walk ``learn_s`` on the real sensors and learn their event timing into a CPG.
+
+    The virtual sensors learn from the whole walk after the warm-up. The internal
+    estimator learns from its first half and predicts each next event of the second half
+    (held out), running beside the real sensors.
+
+    Returns:
+        ``(virtual_sensors, learning_metrics)``.
+    """
+    from locomotor.control.walknet.virtual import PhaseEstimator, VirtualSensors, learn_timing
+
+    config = prepared.config
+    prepared.controller.virtual = None
+    result = prepared.loop.run(config.learn_s, np.random.default_rng(seed), progress=progress)
+    if result.unstable is not None:
+        raise RuntimeError(f"the real-sensor walk to learn from failed: {result.unstable}")
+    events = list(prepared.controller.events)
+    real = walk_metrics(prepared, result)
+    timing = learn_timing(events, config.warmup_s, config.learn_s)
+    middle = 0.5 * (config.warmup_s + config.learn_s)
+    estimator = PhaseEstimator(learn_timing(events, config.warmup_s, middle), t_start=middle)
+    estimator.update(events, config.learn_s)
+    learning = {
+        "learn_s": config.learn_s,
+        "real_sensor_speed_bl_per_s": real.get("speed_bl_per_s"),
+        "real_sensor_path_speed_bl_per_s": real.get("path_speed_bl_per_s"),
+        "real_sensor_falls": real.get("falls"),
+        "real_sensor_tcs": real.get("tcs"),
+        "learned_period_s": timing.period_s,
+        "learned_phases": {
+            leg: dict(zip(("early_stance", "late_stance", "early_swing", "late_swing"),
+                          timing.phases[k].tolist(), strict=True))
+            for k, leg in enumerate(LEG_NAMES)
+        },
+        "estimator": estimator.summary(),
+    }
+    return VirtualSensors(timing), learning
 
 
 def write_plots(prepared: PreparedWalknet, result: RunResult, out_dir: Path) -> list[str]:
@@ -289,12 +368,24 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
         {"config": to_jsonable(config), "seed": options.seed}, indent=2) + "\n")
     (out_dir / "model.xml").write_text(prepared.hexapod.xml)
     video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video)
-    with ProgressBar(config.rates().control_steps(config.duration),
-                     enabled=options.progress) as bar:
+    learning = None
+    total = config.duration + (config.learn_s if config.sensors is Sensors.VIRTUAL else 0.0)
+    with ProgressBar(config.rates().control_steps(total), enabled=options.progress) as bar:
+        if config.sensors is Sensors.VIRTUAL:
+            virtual, learning = learn_virtual_sensors(prepared, options.seed, bar.update)
+            prepared.controller.virtual = virtual
         result = prepared.loop.run(config.duration, np.random.default_rng(options.seed),
                                    progress=bar.update, on_sample=on_sample)
     result.recording.save(str(out_dir / "timeseries.npz"))
     metrics = walk_metrics(prepared, result)
+    metrics["sensors"] = config.sensors.value
+    if learning is not None:
+        metrics["virtual_sensors"] = learning
+        real_speed = learning["real_sensor_path_speed_bl_per_s"]
+        if real_speed and metrics.get("path_speed_bl_per_s") is not None:
+            metrics["path_speed_ratio_virtual_to_real"] = (
+                metrics["path_speed_bl_per_s"] / real_speed
+            )
     (out_dir / "events.json").write_text(json.dumps(
         [[round(t, 9), leg, code] for t, leg, code in prepared.controller.events]) + "\n")
     write_plots(prepared, result, out_dir)
@@ -306,4 +397,4 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
     return metrics
 
 
-__all__ = ["Perturb", "Switch", "WalknetConfig", "prepare", "run", "walk_metrics"]
+__all__ = ["Perturb", "Sensors", "Switch", "WalknetConfig", "prepare", "run", "walk_metrics"]
