@@ -287,3 +287,34 @@ def test_lateral_pushes_follow_their_seed():
     assert (np.diff(a.times) > 0.05).all() and a.times[0] >= 1.0
     with pytest.raises(ValueError, match="interval_s"):
         LateralPushes(0, 1.0, 0.05, 0.01)
+
+
+def test_two_neighbours_at_pep_in_one_step_do_not_both_lift_off(hexapod, reference):
+    controller = make_controller(hexapod, reference)
+    t = controller.tuning
+    for leg in range(6):
+        put(controller, leg, LATE_STANCE)
+    for leg in (L1, L2):  # ipsilateral neighbours reach their PEP in the same step
+        put(controller, leg, LATE_STANCE, coxa=t.coxa_thresholds[leg, S12] - 0.02)
+    controller.step(observation(controller), 1e-3)
+    swinging = [leg for leg in (L1, L2) if controller.phase[leg] == EARLY_SWING]
+    assert len(swinging) == 1
+
+
+def test_compare_experiment_runs_its_four_arms(tmp_path):
+    from locomotor.experiments import walknet_compare
+    from locomotor.experiments.registry import RunOptions
+
+    config = walknet_compare.WalknetCompareConfig(duration=1.6, warmup_s=0.4, window_s=0.8,
+                                                  push_interval_s=0.5)
+    summary = walknet_compare.run(config, RunOptions(out_dir=tmp_path, progress=False))
+    metrics = __import__("json").loads((tmp_path / "metrics.json").read_text())
+    assert set(metrics["arms"]) == set(walknet_compare.ARMS)
+    assert metrics["arms"]["rules_off"]["rules"] == "off"
+    assert metrics["arms"]["attitude_on"]["attitude"] == "on"
+    assert metrics["arms"]["attitude_on"]["perturb"] == "terrain"
+    assert summary["rms_roll_reduction"] is not None
+    for name in ("rules_comparison.png", "attitude_comparison.png", "rules_on_events.json"):
+        assert (tmp_path / name).exists()
+    with pytest.raises(Exception, match="window_s"):
+        walknet_compare.WalknetCompareConfig(window_s=0.0)

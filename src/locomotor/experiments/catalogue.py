@@ -1,6 +1,6 @@
 """The built-in experiments (imported by :func:`locomotor.experiments.registry.experiments`)."""
 
-from locomotor.experiments import hexapod_cpg, mb_readout, walknet
+from locomotor.experiments import hexapod_cpg, mb_readout, walknet, walknet_compare
 from locomotor.experiments.registry import Experiment, register
 
 register(
@@ -35,5 +35,14 @@ register(
         "networks, coordination rules and attitude control switchable",
         default_config=walknet.WalknetConfig(),
         run=walknet.run,
+    )
+)
+register(
+    Experiment(
+        id="walknet-compare-v1",
+        description="Walknet: coordination rules off vs on under pushes, attitude control off "
+        "vs on over uneven terrain (same start and seed)",
+        default_config=walknet_compare.WalknetCompareConfig(),
+        run=walknet_compare.run,
     )
 )

@@ -71,7 +71,8 @@ class WalknetConfig:
             with the real sensors disconnected.
         learn_s: Length of the real-sensor walk the virtual sensors learn from, s.
         period_s: Reference step cycle the leg networks are tuned to, s.
-        attitude_gain: Current per radian of roll / pitch into the stance legs' CTr pairs.
+        attitude_kp: Attitude controller: CTr speed per radian of tilt, 1/s.
+        attitude_kd: Attitude controller: CTr speed per tilt speed.
         push_force_bw: Push force, share of the body weight.
         push_duration_s: Duration of a push, s.
         push_interval_s: Mean time between pushes, s.
@@ -91,11 +92,12 @@ class WalknetConfig:
     sensors: Sensors = Sensors.REAL
     learn_s: float = 10.0
     period_s: float = 0.2
-    attitude_gain: float = 1500.0
+    attitude_kp: float = 10.0
+    attitude_kd: float = 1.0
     push_force_bw: float = 0.5
     push_duration_s: float = 0.05
     push_interval_s: float = 1.0
-    terrain_amplitude_bl: float = 0.05
+    terrain_amplitude_bl: float = 0.1
     terrain_seed: int = 3
     warmup_s: float = 1.0
     physics_dt: float = 1e-4
@@ -110,8 +112,10 @@ class WalknetConfig:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ConfigError(f"{name} = {value!r}: expected a finite number > 0")
-        if not (math.isfinite(self.attitude_gain) and self.attitude_gain >= 0):
-            raise ConfigError(f"attitude_gain = {self.attitude_gain!r}: expected a number >= 0")
+        for name in ("attitude_kp", "attitude_kd"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f"{name} = {value!r}: expected a number >= 0")
         if not (math.isfinite(self.warmup_s) and 0 <= self.warmup_s < self.duration):
             raise ConfigError(
                 f"warmup_s = {self.warmup_s!r}: expected seconds in [0, duration = "
@@ -176,7 +180,8 @@ def prepare(config: WalknetConfig, hexapod: HexapodModel | None = None) -> Prepa
             period_s=config.period_s,
             rules=config.rules is Switch.ON,
             attitude=config.attitude is Switch.ON,
-            attitude_gain=config.attitude_gain,
+            attitude_kp=config.attitude_kp,
+            attitude_kd=config.attitude_kd,
         ),
     )
     pushes = None

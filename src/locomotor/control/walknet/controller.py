@@ -70,7 +70,11 @@ class WalknetParams:
         max_rate_hz: Rate of each joint's fastest motion.
         rules: Coordination rules on.
         attitude: Attitude controller on.
-        attitude_gain: Current per radian of roll or pitch into a stance leg's CTr pair.
+        attitude_kp: CTr speed per radian of roll / pitch of a stance leg, 1/s (integral
+            action on the tilt).
+        attitude_kd: CTr speed per tilt speed (proportional action; flies sense body
+            rotation rates with their halteres).
+        tilt_tau_ms: Time constant of the low-pass filter on roll and pitch, ms.
         min_dwell: Share of a phase's reference duration before a sensor may end it.
         initial_noise_mv: Spread of the motor neurons' initial voltage (from the seed), mV.
     """
@@ -83,16 +87,18 @@ class WalknetParams:
     max_rate_hz: float = 200.0
     rules: bool = True
     attitude: bool = False
-    attitude_gain: float = 400.0
+    attitude_kp: float = 10.0
+    attitude_kd: float = 1.0
+    tilt_tau_ms: float = 10.0
     min_dwell: float = 0.3
     initial_noise_mv: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("period_s", "neural_dt_ms", "rate_tau_ms", "max_rate_hz"):
+        for name in ("period_s", "neural_dt_ms", "rate_tau_ms", "max_rate_hz", "tilt_tau_ms"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
-        for name in ("attitude_gain", "initial_noise_mv"):
+        for name in ("attitude_kp", "attitude_kd", "initial_noise_mv"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number >= 0")
@@ -169,6 +175,7 @@ class WalknetController:
         self.events: list[tuple[float, int, int]] = []
         self.virtual = None
         self.time = 0.0
+        self._last_tilt: tuple[float, float] | None = None
         self._signals = np.zeros(2 * N_LEGS)
         self.signal_names = tuple(f"{leg}_phase" for leg in LEG_NAMES) + tuple(
             f"{leg}_held" for leg in LEG_NAMES
@@ -202,6 +209,7 @@ class WalknetController:
         self._trace[:] = 0.0
         self.events = [(0.0, leg, int(self.phase[leg])) for leg in range(N_LEGS)]
         self.time = 0.0
+        self._last_tilt = None
         if self.virtual is not None:
             self.virtual.reset(rng)
 
@@ -219,7 +227,18 @@ class WalknetController:
             1e-3 * p.rate_tau_ms,
             dt,
         )
-        roll, pitch = _roll_pitch(observation.body_quat)
+        raw_roll, raw_pitch = _roll_pitch(observation.body_quat)
+        if self._last_tilt is None:
+            self._last_tilt = (raw_roll, raw_pitch)
+        # Low-pass the attitude (time constant tilt_tau_ms): foot impacts shake the body at
+        # frequencies no leg can follow, and every spike they caused would move a joint.
+        last_roll, last_pitch = self._last_tilt
+        alpha = min(1.0, dt * 1e3 / p.tilt_tau_ms)
+        roll = last_roll + alpha * (raw_roll - last_roll)
+        pitch = last_pitch + alpha * (raw_pitch - last_pitch)
+        roll_rate = (roll - last_roll) / dt
+        pitch_rate = (pitch - last_pitch) / dt
+        self._last_tilt = (roll, pitch)
         virtual_events = self._no_virtual
         if self.virtual is not None:
             virtual_events = self.virtual.step(self, observation, dt)
@@ -228,6 +247,8 @@ class WalknetController:
             observation.foot_contact,
             roll,
             pitch,
+            roll_rate,
+            pitch_rate,
             virtual_events,
             self.flags,
             dt,
@@ -239,12 +260,15 @@ class WalknetController:
             t.coxa_thresholds,
             t.targets,
             t.direction,
-            t.currents,
+            t.rates,
+            t.inverse_rates,
+            t.inverse_currents,
             self._min_dwell,
             self._max_window,
             self._neighbours,
             self._attitude_weight,
-            p.attitude_gain if p.attitude else 0.0,
+            p.attitude_kp if p.attitude else 0.0,
+            p.attitude_kd if p.attitude else 0.0,
             self.joint_command,
             self._trace,
             t.gain,

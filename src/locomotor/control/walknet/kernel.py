@@ -61,6 +61,8 @@ def control_step(
     contact,
     roll,
     pitch,
+    roll_rate,
+    pitch_rate,
     virtual_events,
     flags,
     dt,
@@ -72,12 +74,15 @@ def control_step(
     thresholds,
     targets,
     direction,
-    currents,
+    rates,
+    inverse_rates,
+    inverse_currents,
     min_dwell,
     max_window,
     neighbours,
     attitude_weight,
-    attitude_gain,
+    attitude_kp,
+    attitude_kd,
     command,
     trace,
     gain,
@@ -92,6 +97,8 @@ def control_step(
         contact: (6,) ground contact per foot.
         roll: Body roll, rad.
         pitch: Body pitch, rad (positive nose down).
+        roll_rate: d roll / dt, rad/s.
+        pitch_rate: d pitch / dt, rad/s.
         virtual_events: (6,) phase each leg must enter now (virtual sensors), or -1.
         flags: RULES | ATTITUDE | VIRTUAL.
         dt: Control step, s.
@@ -103,17 +110,21 @@ def control_step(
         thresholds: (6, 4) coxa thresholds S1, S1,1, S1,2, S2, rad.
         targets: (6, 4, 3) joint angle at the end of each phase, rad.
         direction: (6, 4, 3) sign of each joint's motion per phase.
-        currents: (6, 4, 6) motor-neuron currents per phase.
+        rates: (6, 4, 6) motor-neuron rates per phase, Hz.
+        inverse_rates: Rate grid of the inverse f-I curve, Hz.
+        inverse_currents: Currents at those rates.
         min_dwell: (6, 4) time before a sensor may end a phase, s.
         max_window: (6, 4) time after which early swing / early stance end anyway, s.
         neighbours: (6, k) neighbour legs, -1 padded.
         attitude_weight: (6, 2) fore-aft and lateral position of each leg (sign, scale).
-        attitude_gain: Current per radian of tilt (0: attitude control off).
+        attitude_kp: CTr speed per radian of tilt, 1/s (integral action on the tilt).
+        attitude_kd: CTr speed per tilt speed (proportional action); both 0: off.
         command: (6, 3) joint commands (the efference copy the position sensors read).
         trace: (36,) spike-rate traces, Hz.
         gain: (6, 3) rad per spike.
         tau_s: Time constant of the traces, s.
-        current_out: (6, 6) motor-neuron currents of the next step (written).
+        current_out: (6, 6) motor-neuron currents of the next step (written; the rates
+            through the inverse f-I curve).
         events_out: (6,) event code logged this step per leg, or -1 (written).
     """
     n_legs = phase.shape[0]
@@ -130,6 +141,7 @@ def control_step(
     in_swing = np.zeros(n_legs, dtype=np.bool_)
     for leg in range(n_legs):
         in_swing[leg] = _in_swing(phase[leg])
+    drive = np.zeros(6)  # rates of one leg's motor neurons, Hz
 
     for leg in range(n_legs):
         events_out[leg] = EVENT_NONE
@@ -175,6 +187,9 @@ def control_step(
                 else:
                     new = EARLY_STANCE
         if new >= 0 and new != p:
+            # Seen at once by the legs after this one: two neighbours reaching their PEP in
+            # the same step must not both lift off (rule 1).
+            in_swing[leg] = _in_swing(new)
             phase[leg] = new
             p = new
             t_phase[leg] = 0.0
@@ -195,32 +210,35 @@ def control_step(
                 pending = gain[leg, joint] * (trace[a] - trace[a + 1]) * tau_s
                 if (command[leg, joint] + pending - targets[leg, p, joint]) * d >= 0.0:
                     frozen[leg, joint] = True
+        drive[:] = 0.0
         for joint in range(3):
             a = 2 * joint
-            if frozen[leg, joint] or (joint == THC and held[leg]):
+            if not (frozen[leg, joint] or (joint == THC and held[leg])):
                 # A frozen pair, and the coxa pair of a leg a rule holds, is silent: its net
                 # rate, hence the joint's motion, is exactly zero.
-                current_out[leg, a] = 0.0
-                current_out[leg, a + 1] = 0.0
-            else:
-                current_out[leg, a] = currents[leg, p, a]
-                current_out[leg, a + 1] = currents[leg, p, a + 1]
+                drive[a] = rates[leg, p, a]
+                drive[a + 1] = rates[leg, p, a + 1]
         if p == EARLY_STANCE and not touched[leg]:
             # Until the foot touches down the depressor keeps the late swing's drive (the
             # paper: "femur depressor continues to be active" in early stance).
-            a = 2 * CTR
-            current_out[leg, a] = currents[leg, LATE_SWING, a]
-            current_out[leg, a + 1] = currents[leg, LATE_SWING, a + 1]
+            drive[2 * CTR] = rates[leg, LATE_SWING, 2 * CTR]
+            drive[2 * CTR + 1] = rates[leg, LATE_SWING, 2 * CTR + 1]
         if (flags & ATTITUDE) != 0 and not _in_swing(p):
             # Roll / pitch feedback onto depression: a stance leg on the low side of the
-            # body is pushed down harder (depressor), one on the high side less (levator).
-            drive = attitude_gain * (
-                attitude_weight[leg, 0] * pitch - attitude_weight[leg, 1] * roll
-            )
-            if drive > 0.0:
-                current_out[leg, 2 * CTR + 1] += drive
+            # body is pushed down (depressor), one on the high side drawn up (levator), at a
+            # CTr speed kp * tilt + kd * tilt rate (kd: CTr angle in proportion to the tilt).
+            tilt = attitude_weight[leg, 0] * pitch - attitude_weight[leg, 1] * roll
+            tilt_rate = attitude_weight[leg, 0] * pitch_rate - attitude_weight[leg, 1] * roll_rate
+            extra = (attitude_kp * tilt + attitude_kd * tilt_rate) / gain[leg, CTR]
+            if extra > 0.0:
+                drive[2 * CTR + 1] += extra
             else:
-                current_out[leg, 2 * CTR] -= drive
+                drive[2 * CTR] -= extra
+        top = inverse_rates[inverse_rates.shape[0] - 1]
+        for m in range(6):
+            rate = min(drive[m], top)
+            current = np.interp(rate, inverse_rates, inverse_currents)
+            current_out[leg, m] = current if rate > 0.0 else 0.0
     return 0
 
 

@@ -69,6 +69,19 @@ def f_i_curve(preset: str, dt_ms: float, max_current: float = 150.0) -> tuple[np
     return currents, rates
 
 
+def inverse_curve(curve: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """``(rates, currents)`` grid of the inverse f-I curve, rates strictly increasing from 0.
+
+    Between 0 Hz and the first measured rate the curve is taken as linear from rheobase.
+    """
+    currents, rates = curve
+    first = int(np.argmax(rates > 0))
+    grid_rates = np.concatenate([[0.0], rates[first:]])
+    grid_currents = np.concatenate([[currents[max(first - 1, 0)]], currents[first:]])
+    unique, where = np.unique(grid_rates, return_index=True)
+    return unique, grid_currents[where]
+
+
 def current_for_rate(rate_hz: np.ndarray, curve: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
     """Injected current that makes a neuron fire at ``rate_hz`` (0 for a rate of 0).
 
@@ -82,14 +95,8 @@ def current_for_rate(rate_hz: np.ndarray, curve: tuple[np.ndarray, np.ndarray]) 
             f"max_rate_hz: expected at most {rates[-1]:.0f} Hz, the preset's rate at "
             f"{currents[-1]:.0f}, got {rate_hz.max():.0f} Hz"
         )
-    firing = rates > 0
-    first = int(np.argmax(firing))
-    # Between 0 Hz and the first measured rate the curve is taken as linear from rheobase.
-    grid_rates = np.concatenate([[0.0], rates[first:]])
-    grid_currents = np.concatenate([[currents[max(first - 1, 0)]], currents[first:]])
-    unique, where = np.unique(grid_rates, return_index=True)
-    out = np.interp(rate_hz, unique, grid_currents[where])
-    return np.where(rate_hz > 0, out, 0.0)
+    grid_rates, grid_currents = inverse_curve(curve)
+    return np.where(rate_hz > 0, np.interp(rate_hz, grid_rates, grid_currents), 0.0)
 
 
 @dataclass(frozen=True)
@@ -100,7 +107,10 @@ class LegTuning:
         coxa_thresholds: (6, 4) coxa angle of sensors S1, S1,1, S1,2, S2, rad.
         targets: (6, 4, 3) angle each joint reaches at the end of each phase, rad.
         direction: (6, 4, 3) sign of each joint's motion in each phase (0: held still).
-        currents: (6, 4, 6) injected current of every motor neuron in each phase.
+        rates: (6, 4, 6) firing rate every motor neuron is driven to in each phase, Hz.
+        currents: (6, 4, 6) the injected currents that give those rates.
+        inverse_rates: Rate grid of the inverse f-I curve, Hz (from 0, increasing).
+        inverse_currents: The currents at those rates.
         gain: (6, 3) rad per spike of each joint (K of the rate integration).
         freeze_current: Current into both neurons of a pair that holds its joint.
         durations: (6, 4) reference duration of each phase, s.
@@ -112,7 +122,10 @@ class LegTuning:
     coxa_thresholds: np.ndarray
     targets: np.ndarray
     direction: np.ndarray
+    rates: np.ndarray
     currents: np.ndarray
+    inverse_rates: np.ndarray
+    inverse_currents: np.ndarray
     gain: np.ndarray
     freeze_current: float
     durations: np.ndarray
@@ -165,13 +178,15 @@ def tune(
     small = rates < 0.05 * max_rate_hz  # too slow to be worth a pair's motion: held
     direction = np.where(small, 0, np.sign(delta)).astype(np.int64)
     agonist_current = current_for_rate(np.where(small, 0.0, rates), curve)
+    motor_rates = np.zeros((N_LEGS, N_PHASES, N_MOTOR))
     currents = np.zeros((N_LEGS, N_PHASES, N_MOTOR))
     for phase in range(N_PHASES):
         for joint in range(N_JOINTS):
-            positive = direction[phase, :, joint] > 0
-            negative = direction[phase, :, joint] < 0
-            currents[positive, phase, 2 * joint] = agonist_current[phase, positive, joint]
-            currents[negative, phase, 2 * joint + 1] = agonist_current[phase, negative, joint]
+            for sign, neuron in ((1, 2 * joint), (-1, 2 * joint + 1)):
+                mine = direction[phase, :, joint] == sign
+                motor_rates[mine, phase, neuron] = rates[phase, mine, joint]
+                currents[mine, phase, neuron] = agonist_current[phase, mine, joint]
+    inverse_rates, inverse_currents = inverse_curve(curve)
     coxa = reference.joints[:, :, THC]
     coxa_at = angles[:, :, THC]  # (5, 6)
     excursion = coxa.max(axis=0) - coxa.min(axis=0)
@@ -189,7 +204,10 @@ def tune(
         coxa_thresholds=thresholds,
         targets=np.transpose(angles[1:], (1, 0, 2)).copy(),
         direction=np.transpose(direction, (1, 0, 2)).copy(),
+        rates=motor_rates,
         currents=currents,
+        inverse_rates=inverse_rates,
+        inverse_currents=inverse_currents,
         gain=gain,
         freeze_current=float(current_for_rate(np.array(freeze_rate_hz), curve)),
         durations=np.repeat(durations[None], N_LEGS, axis=0),

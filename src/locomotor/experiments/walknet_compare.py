@@ -1,0 +1,200 @@
+"""Experiment ``walknet-compare-v1``: what the coordination rules and the attitude controller do.
+
+Four walks of ``walknet-v1`` from the same tripod start and seed:
+
+* rules off and on, under the same sideways pushes: stepping diagrams side by side, the
+  legs' phase error from a tripod and the TCS over time (the paper's fig. 4);
+* attitude control off and on, on the same uneven terrain: roll, pitch and yaw side by
+  side (the paper's fig. 5).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from locomotor.analysis.gait import debounce_contacts, roll_pitch_yaw, tripod_coordination_strength
+from locomotor.bodies.legs import LEG_NAMES
+from locomotor.control.walknet.analysis import phase_series, tripod_error
+from locomotor.experiments.config import ConfigError, to_jsonable
+from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.walknet import (
+    Perturb,
+    PreparedWalknet,
+    Switch,
+    WalknetConfig,
+    prepare,
+    walk_metrics,
+)
+from locomotor.sim.loop import RunResult
+
+ARMS = ("rules_off", "rules_on", "attitude_off", "attitude_on")
+
+
+@dataclass(frozen=True)
+class WalknetCompareConfig:
+    """Config of ``walknet-compare-v1`` (each arm is a ``walknet-v1`` config).
+
+    Attributes:
+        duration: Simulated time of each arm, s.
+        period_s: Reference step cycle, s.
+        push_force_bw: Push force of the rules arms, share of the body weight.
+        push_interval_s: Mean time between pushes, s.
+        terrain_amplitude_bl: Bump height of the attitude arms' terrain, body lengths.
+        terrain_seed: Seed of the terrain.
+        attitude_kp: Attitude controller: CTr speed per radian of tilt, 1/s.
+        attitude_kd: Attitude controller: CTr speed per tilt speed.
+        window_s: Window of the TCS-over-time curve, s.
+        warmup_s: Seconds skipped by the metrics.
+    """
+
+    duration: float = 20.0
+    period_s: float = 0.2
+    push_force_bw: float = 0.5
+    push_interval_s: float = 1.0
+    terrain_amplitude_bl: float = 0.1
+    terrain_seed: int = 3
+    attitude_kp: float = 10.0
+    attitude_kd: float = 1.0
+    window_s: float = 2.0
+    warmup_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.window_s) and 0 < self.window_s <= self.duration):
+            raise ConfigError(
+                f"window_s = {self.window_s!r}: expected seconds in (0, duration = "
+                f"{self.duration!r}]"
+            )
+        for arm in ARMS:  # every arm's checks, before anything runs
+            self.arm(arm)
+
+    def arm(self, name: str) -> WalknetConfig:
+        """The ``walknet-v1`` config of one arm."""
+        base = WalknetConfig(
+            duration=self.duration,
+            period_s=self.period_s,
+            push_force_bw=self.push_force_bw,
+            push_interval_s=self.push_interval_s,
+            terrain_amplitude_bl=self.terrain_amplitude_bl,
+            terrain_seed=self.terrain_seed,
+            attitude_kp=self.attitude_kp,
+            attitude_kd=self.attitude_kd,
+            warmup_s=self.warmup_s,
+        )
+        settings = {
+            "rules_off": (Switch.OFF, Switch.OFF, Perturb.PUSHES),
+            "rules_on": (Switch.ON, Switch.OFF, Perturb.PUSHES),
+            "attitude_off": (Switch.ON, Switch.OFF, Perturb.TERRAIN),
+            "attitude_on": (Switch.ON, Switch.ON, Perturb.TERRAIN),
+        }
+        rules, attitude, perturb = settings[name]
+        return replace(base, rules=rules, attitude=attitude, perturb=perturb)
+
+
+def tcs_over_time(contacts: np.ndarray, dt: float, window_s: float) -> tuple[np.ndarray, ...]:
+    """TCS in consecutive windows: ``(window centres s, tcs)`` (NaN without an episode)."""
+    size = max(2, round(window_s / dt))
+    centres, values = [], []
+    for start in range(0, contacts.shape[0] - size + 1, size):
+        centres.append((start + 0.5 * size) * dt)
+        values.append(tripod_coordination_strength(contacts[start : start + size], dt))
+    return np.array(centres), np.array(values)
+
+
+def _plot_rules(runs: dict[str, tuple[PreparedWalknet, RunResult]], config: WalknetCompareConfig,
+                path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    from locomotor.analysis.plots import plot_stepping_diagram
+
+    figure, axes = plt.subplots(2, 2, figsize=(13, 7), gridspec_kw={"height_ratios": [1, 1]})
+    for column, arm in enumerate(("rules_off", "rules_on")):
+        prepared, result = runs[arm]
+        rec = result.recording
+        dt = prepared.config.record_dt
+        contacts = debounce_contacts(rec.foot_contact, max(1, round(0.06 * config.period_s / dt)))
+        # The last ten cycles: by then the unruled tripod has drifted apart.
+        first = slice(max(0, len(rec) - round(10 * config.period_s / dt)), None)
+        plot_stepping_diagram(contacts[first], dt, LEG_NAMES, ax=axes[0, column],
+                              title=f"rules {arm.split('_')[1]}: last 10 cycles")
+        times, phases = phase_series(prepared.controller.events, 0.0)
+        error = np.nanmax(tripod_error(phases), axis=1)
+        centres, tcs = tcs_over_time(contacts, dt, config.window_s)
+        ax = axes[1, column]
+        ax.plot(times, error, lw=1, label="largest leg phase error from a tripod (cycles)")
+        ax.plot(centres, tcs, "o-", label=f"TCS per {config.window_s:g} s")
+        ax.set(xlabel="time (s)", ylim=(-0.02, 1.02))
+        ax.legend(fontsize=8, loc="center right")
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def _plot_attitude(runs: dict[str, tuple[PreparedWalknet, RunResult]], path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(3, 2, figsize=(12, 7), sharex=True, sharey="row")
+    for column, arm in enumerate(("attitude_off", "attitude_on")):
+        rec = runs[arm][1].recording
+        rpy = np.degrees(roll_pitch_yaw(rec.body_quat))
+        for row, name in enumerate(("roll", "pitch", "yaw")):
+            axes[row, column].plot(rec.time, rpy[:, row], lw=0.8)
+            axes[row, column].set_ylabel(f"{name} (deg)")
+        axes[0, column].set_title(f"attitude control {arm.split('_')[1]}, uneven terrain")
+        axes[2, column].set_xlabel("time (s)")
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def _reduction(off: float | None, on: float | None) -> float | None:
+    if off is None or on is None or off <= 0:
+        return None
+    return 1.0 - on / off
+
+
+def run(config: WalknetCompareConfig, options: RunOptions) -> dict[str, Any]:
+    """Run the four arms and write their outputs.
+
+    Writes ``metrics.json`` (every arm's metrics and the comparisons),
+    ``rules_comparison.png``, ``attitude_comparison.png`` and each arm's event log.
+    """
+    from locomotor.experiments.output import ProgressBar
+
+    prepared = {arm: prepare(config.arm(arm)) for arm in ARMS}
+    out_dir = options.out_dir
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "config.json").write_text(json.dumps(
+        {"config": to_jsonable(config), "seed": options.seed}, indent=2) + "\n")
+    runs: dict[str, tuple[PreparedWalknet, RunResult]] = {}
+    steps = prepared[ARMS[0]].config.rates().control_steps(config.duration)
+    with ProgressBar(len(ARMS) * steps, enabled=options.progress) as bar:
+        for arm in ARMS:
+            result = prepared[arm].loop.run(config.duration, np.random.default_rng(options.seed),
+                                            progress=bar.update)
+            runs[arm] = (prepared[arm], result)
+            (out_dir / f"{arm}_events.json").write_text(json.dumps(
+                [[round(t, 9), leg, code] for t, leg, code in prepared[arm].controller.events]))
+    arms = {arm: walk_metrics(*runs[arm]) for arm in ARMS}
+    _plot_rules(runs, config, out_dir / "rules_comparison.png")
+    _plot_attitude(runs, out_dir / "attitude_comparison.png")
+    off, on = arms["attitude_off"], arms["attitude_on"]
+    metrics = {
+        "arms": arms,
+        "phase_drift_cycles_rules_off": arms["rules_off"].get("phase_drift_cycles"),
+        "phase_drift_cycles_rules_on": arms["rules_on"].get("phase_drift_cycles"),
+        "max_tripod_phase_error_rules_off": arms["rules_off"].get("max_tripod_phase_error"),
+        "max_tripod_phase_error_rules_on": arms["rules_on"].get("max_tripod_phase_error"),
+        "tcs_rules_off": arms["rules_off"].get("tcs"),
+        "tcs_rules_on": arms["rules_on"].get("tcs"),
+        "rms_roll_reduction": _reduction(off.get("rms_roll_deg"), on.get("rms_roll_deg")),
+        "rms_pitch_reduction": _reduction(off.get("rms_pitch_deg"), on.get("rms_pitch_deg")),
+        "seed": options.seed,
+    }
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    return {k: v for k, v in metrics.items() if k != "arms"}
