@@ -318,3 +318,26 @@ def test_compare_experiment_runs_its_four_arms(tmp_path):
         assert (tmp_path / name).exists()
     with pytest.raises(Exception, match="window_s"):
         walknet_compare.WalknetCompareConfig(window_s=0.0)
+
+
+def test_rule_one_waits_for_a_neighbour_to_touch_down_not_to_bounce(hexapod, reference):
+    controller = make_controller(hexapod, reference)
+    t = controller.tuning
+    for leg in range(6):
+        put(controller, leg, LATE_STANCE)
+    put(controller, L1, EARLY_STANCE)
+    controller.touched[L1] = False  # L1 has just started stance, its foot still in the air
+    controller.contact_time[L1] = 0.0
+    put(controller, L2, LATE_STANCE, coxa=t.coxa_thresholds[L2, S12] - 0.02)
+    obs = observation(controller)
+    obs.foot_contact[L1] = True
+    for _ in range(3):  # 3 ms on the ground: a bounce, not yet a touch-down
+        obs.joint_pos[:] = controller.command
+        obs.joint_pos[L2 * 3] = t.coxa_thresholds[L2, S12] - 0.02
+        controller.step(obs, 1e-3)
+    assert controller.phase[L2] == LATE_STANCE and controller.held[L2]
+    for _ in range(4):
+        obs.joint_pos[:] = controller.command
+        obs.joint_pos[L2 * 3] = t.coxa_thresholds[L2, S12] - 0.02
+        controller.step(obs, 1e-3)
+    assert controller.phase[L2] == EARLY_SWING

@@ -94,7 +94,7 @@ class WalknetConfig:
     period_s: float = 0.2
     attitude_kp: float = 10.0
     attitude_kd: float = 1.0
-    push_force_bw: float = 0.5
+    push_force_bw: float = 0.1
     push_duration_s: float = 0.05
     push_interval_s: float = 1.0
     terrain_amplitude_bl: float = 0.1
@@ -161,8 +161,8 @@ def _world(config: WalknetConfig, body_length: float) -> World:
         return FlatWorld()
     return UnevenWorld(
         amplitude=config.terrain_amplitude_bl * body_length,
-        cell=0.08 * body_length,
-        extent=10 * body_length,
+        cell=0.1 * body_length,
+        extent=40 * body_length,  # wide enough that no walk leaves it
         seed=config.terrain_seed,
         smoothing=2,
         flat_radius=0.3 * body_length,

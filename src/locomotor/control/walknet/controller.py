@@ -21,9 +21,10 @@ The joint commands are the integrated, normalised spike-rate differences of the 
 thresholds and currents come from inverse kinematics of a stereotyped tip path
 (:mod:`.reference`, :mod:`.tuning`). Two inhibitory coordination rules couple neighbouring
 legs (ipsilateral neighbours and the contralateral partner): (1) a leg at its PEP does not
-start swing while a neighbour swings; (2) a leg at its AEP does not start stance while a
-neighbour in stance has not reached its PEP. The attitude controller feeds roll and pitch
-onto the stance legs' depressor / levator neurons.
+start swing while a neighbour is not in stance (swinging, or not yet touched down); (2) a
+leg at its AEP does not start stance while a neighbour in stance has not reached its PEP.
+The attitude controller feeds roll and pitch onto the stance legs' depressor / levator
+neurons.
 """
 
 from __future__ import annotations
@@ -75,6 +76,8 @@ class WalknetParams:
         attitude_kd: CTr speed per tilt speed (proportional action; flies sense body
             rotation rates with their halteres).
         tilt_tau_ms: Time constant of the low-pass filter on roll and pitch, ms.
+        gc_hold_ms: Unbroken ground contact that counts as a touch-down, ms (so a foot
+            that bounces off is not yet in stance for rule 1).
         min_dwell: Share of a phase's reference duration before a sensor may end it.
         initial_noise_mv: Spread of the motor neurons' initial voltage (from the seed), mV.
     """
@@ -90,6 +93,7 @@ class WalknetParams:
     attitude_kp: float = 10.0
     attitude_kd: float = 1.0
     tilt_tau_ms: float = 10.0
+    gc_hold_ms: float = 10.0
     min_dwell: float = 0.3
     initial_noise_mv: float = 2.0
 
@@ -98,7 +102,7 @@ class WalknetParams:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
-        for name in ("attitude_kp", "attitude_kd", "initial_noise_mv"):
+        for name in ("attitude_kp", "attitude_kd", "initial_noise_mv", "gc_hold_ms"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number >= 0")
@@ -164,6 +168,7 @@ class WalknetController:
         self.frozen = np.zeros((N_LEGS, N_JOINTS), dtype=np.bool_)
         self.held = np.zeros(N_LEGS, dtype=np.bool_)
         self.touched = np.zeros(N_LEGS, dtype=np.bool_)
+        self.contact_time = np.zeros(N_LEGS)
         self.joint_command = np.zeros((N_LEGS, N_JOINTS))
         self.command = self.joint_command.reshape(-1)
         self.current = np.zeros((N_LEGS, N_MOTOR))
@@ -202,6 +207,7 @@ class WalknetController:
         self.t_phase[:] = 0.0
         self.held[:] = False
         self.touched[:] = True
+        self.contact_time[:] = 0.0
         self.neurons.v[:] = -65.0 + p.initial_noise_mv * rng.standard_normal(N_LEGS * N_MOTOR)
         self.neurons.u[:] = self.network.neurons.b * self.neurons.v
         self.neurons.spiked[:] = False
@@ -257,6 +263,8 @@ class WalknetController:
             self.frozen,
             self.held,
             self.touched,
+            self.contact_time,
+            1e-3 * p.gc_hold_ms,
             t.coxa_thresholds,
             t.targets,
             t.direction,

@@ -71,6 +71,8 @@ def control_step(
     frozen,
     held,
     touched,
+    contact_time,
+    gc_hold_s,
     thresholds,
     targets,
     direction,
@@ -106,7 +108,11 @@ def control_step(
         t_phase: (6,) time in it, s (updated).
         frozen: (6, 3) joints whose position sensor has ended their motion (updated).
         held: (6,) legs a coordination rule holds this step (written).
-        touched: (6,) the foot has touched the ground since early stance began (updated).
+        touched: (6,) the foot has been on the ground for ``gc_hold_s`` without a break
+            since the leg's phase began (updated).
+        contact_time: (6,) how long each foot has been on the ground without a break, s
+            (updated).
+        gc_hold_s: Unbroken contact that counts as touched down, s (a bounce does not).
         thresholds: (6, 4) coxa thresholds S1, S1,1, S1,2, S2, rad.
         targets: (6, 4, 3) joint angle at the end of each phase, rad.
         direction: (6, 4, 3) sign of each joint's motion per phase.
@@ -160,10 +166,11 @@ def control_step(
         elif p == LATE_STANCE:
             if dwell and coxa <= thresholds[leg, S12]:
                 blocked = False
-                if rules:  # rule 1: no swing while a neighbour swings
+                if rules:  # rule 1: no swing while a neighbour is not yet in stance
                     for k in range(neighbours.shape[1]):
                         other = neighbours[leg, k]
-                        if other >= 0 and in_swing[other]:
+                        # Not in stance: swinging, or in early stance without ground contact.
+                        if other >= 0 and (in_swing[other] or not touched[other]):
                             blocked = True
                 if blocked:
                     held[leg] = True
@@ -197,7 +204,8 @@ def control_step(
             touched[leg] = False
             for joint in range(3):
                 frozen[leg, joint] = direction[leg, p, joint] == 0
-        if contact[leg]:
+        contact_time[leg] = contact_time[leg] + dt if contact[leg] else 0.0
+        if contact_time[leg] >= gc_hold_s:
             touched[leg] = True
         # Position sensors end each joint's motion at the phase's target angle (on the
         # tibia these are the paper's S3 / S4). They read the commanded angle plus what the
