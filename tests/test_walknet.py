@@ -331,12 +331,13 @@ def test_rule_one_waits_for_a_neighbour_to_touch_down_not_to_bounce(hexapod, ref
     put(controller, L2, LATE_STANCE, coxa=t.coxa_thresholds[L2, S12] - 0.02)
     obs = observation(controller)
     obs.foot_contact[L1] = True
-    for _ in range(3):  # 3 ms on the ground: a bounce, not yet a touch-down
+    hold_steps = round(controller.params.gc_hold_ms)  # 1 ms control steps
+    for _ in range(hold_steps - 2):  # on the ground, but too briefly: a bounce
         obs.joint_pos[:] = controller.command
         obs.joint_pos[L2 * 3] = t.coxa_thresholds[L2, S12] - 0.02
         controller.step(obs, 1e-3)
     assert controller.phase[L2] == LATE_STANCE and controller.held[L2]
-    for _ in range(4):
+    for _ in range(3):
         obs.joint_pos[:] = controller.command
         obs.joint_pos[L2 * 3] = t.coxa_thresholds[L2, S12] - 0.02
         controller.step(obs, 1e-3)
