@@ -63,6 +63,7 @@ def put(controller, leg, phase, coxa=None):
         controller.joint_command[leg, 0] = coxa
     controller.frozen[leg] = False
     controller.touched[leg] = True
+    controller.settled[leg] = True
 
 
 def test_reference_follows_the_tip_path(reference):
@@ -327,6 +328,7 @@ def test_rule_one_waits_for_a_neighbour_to_touch_down_not_to_bounce(hexapod, ref
         put(controller, leg, LATE_STANCE)
     put(controller, L1, EARLY_STANCE)
     controller.touched[L1] = False  # L1 has just started stance, its foot still in the air
+    controller.settled[L1] = False
     controller.contact_time[L1] = 0.0
     put(controller, L2, LATE_STANCE, coxa=t.coxa_thresholds[L2, S12] - 0.02)
     obs = observation(controller)

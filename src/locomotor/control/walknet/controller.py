@@ -168,6 +168,7 @@ class WalknetController:
         self.frozen = np.zeros((N_LEGS, N_JOINTS), dtype=np.bool_)
         self.held = np.zeros(N_LEGS, dtype=np.bool_)
         self.touched = np.zeros(N_LEGS, dtype=np.bool_)
+        self.settled = np.zeros(N_LEGS, dtype=np.bool_)
         self.contact_time = np.zeros(N_LEGS)
         self.joint_command = np.zeros((N_LEGS, N_JOINTS))
         self.command = self.joint_command.reshape(-1)
@@ -207,6 +208,7 @@ class WalknetController:
         self.t_phase[:] = 0.0
         self.held[:] = False
         self.touched[:] = True
+        self.settled[:] = True
         self.contact_time[:] = 0.0
         self.neurons.v[:] = -65.0 + p.initial_noise_mv * rng.standard_normal(N_LEGS * N_MOTOR)
         self.neurons.u[:] = self.network.neurons.b * self.neurons.v
@@ -263,6 +265,7 @@ class WalknetController:
             self.frozen,
             self.held,
             self.touched,
+            self.settled,
             self.contact_time,
             1e-3 * p.gc_hold_ms,
             t.coxa_thresholds,

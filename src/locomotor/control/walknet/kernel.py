@@ -71,6 +71,7 @@ def control_step(
     frozen,
     held,
     touched,
+    settled,
     contact_time,
     gc_hold_s,
     thresholds,
@@ -108,8 +109,10 @@ def control_step(
         t_phase: (6,) time in it, s (updated).
         frozen: (6, 3) joints whose position sensor has ended their motion (updated).
         held: (6,) legs a coordination rule holds this step (written).
-        touched: (6,) the foot has been on the ground for ``gc_hold_s`` without a break
-            since the leg's phase began (updated).
+        touched: (6,) the foot has touched the ground since the leg's stance began
+            (updated).
+        settled: (6,) the foot has been on the ground for ``gc_hold_s`` without a break
+            since the leg's stance began (updated): what rule 1 waits for.
         contact_time: (6,) how long each foot has been on the ground without a break, s
             (updated).
         gc_hold_s: Unbroken contact that counts as touched down, s (a bounce does not).
@@ -169,8 +172,15 @@ def control_step(
                 if rules:  # rule 1: no swing while a neighbour is not yet in stance
                     for k in range(neighbours.shape[1]):
                         other = neighbours[leg, k]
-                        # Not in stance: swinging, or in early stance without ground contact.
-                        if other >= 0 and (in_swing[other] or not touched[other]):
+                        # Not in stance: swinging, or in early stance and not yet touched
+                        # down (for at most the early stance's window: a foot on rough
+                        # ground may never make unbroken contact).
+                        landing = (
+                            phase[other] == EARLY_STANCE
+                            and not settled[other]
+                            and t_phase[other] < max_window[other, EARLY_STANCE]
+                        )
+                        if other >= 0 and (in_swing[other] or landing):
                             blocked = True
                 if blocked:
                     held[leg] = True
@@ -201,12 +211,16 @@ def control_step(
             p = new
             t_phase[leg] = 0.0
             events_out[leg] = new
-            touched[leg] = False
+            if new == EARLY_STANCE:  # both kept through late stance
+                touched[leg] = False
+                settled[leg] = False
             for joint in range(3):
                 frozen[leg, joint] = direction[leg, p, joint] == 0
         contact_time[leg] = contact_time[leg] + dt if contact[leg] else 0.0
-        if contact_time[leg] >= gc_hold_s:
+        if contact[leg]:
             touched[leg] = True
+        if contact_time[leg] >= gc_hold_s:
+            settled[leg] = True
         # Position sensors end each joint's motion at the phase's target angle (on the
         # tibia these are the paper's S3 / S4). They read the commanded angle plus what the
         # rate traces will still add (gain * trace * tau), so the joint stops on target.
