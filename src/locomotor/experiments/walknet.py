@@ -73,10 +73,13 @@ class WalknetConfig:
         period_s: Reference step cycle the leg networks are tuned to, s.
         attitude_kp: Attitude controller: CTr speed per radian of tilt, 1/s.
         attitude_kd: Attitude controller: CTr speed per tilt speed.
+        attitude_ki: Attitude controller: posture offset speed per radian of tilt, 1/s.
         push_force_bw: Push force, share of the body weight.
         push_duration_s: Duration of a push, s.
         push_interval_s: Mean time between pushes, s.
         terrain_amplitude_bl: Height of the uneven terrain's bumps, body lengths.
+        terrain_cell_bl: Grid spacing of the terrain, body lengths (its bumps are a few
+            cells wide).
         terrain_seed: Seed of the terrain's heights.
         warmup_s: Seconds skipped by the metrics.
         physics_dt: Physics step, s.
@@ -94,10 +97,12 @@ class WalknetConfig:
     period_s: float = 0.2
     attitude_kp: float = 10.0
     attitude_kd: float = 1.0
+    attitude_ki: float = 2.0
     push_force_bw: float = 0.1
     push_duration_s: float = 0.05
     push_interval_s: float = 1.0
     terrain_amplitude_bl: float = 0.1
+    terrain_cell_bl: float = 0.25
     terrain_seed: int = 3
     warmup_s: float = 1.0
     physics_dt: float = 1e-4
@@ -107,12 +112,12 @@ class WalknetConfig:
 
     def __post_init__(self) -> None:
         for name in ("duration", "period_s", "push_force_bw", "push_duration_s",
-                     "push_interval_s", "terrain_amplitude_bl", "physics_dt", "control_dt",
-                     "record_dt", "contact_threshold_bw"):
+                     "push_interval_s", "terrain_amplitude_bl", "terrain_cell_bl",
+                     "physics_dt", "control_dt", "record_dt", "contact_threshold_bw"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ConfigError(f"{name} = {value!r}: expected a finite number > 0")
-        for name in ("attitude_kp", "attitude_kd"):
+        for name in ("attitude_kp", "attitude_kd", "attitude_ki"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ConfigError(f"{name} = {value!r}: expected a number >= 0")
@@ -130,6 +135,10 @@ class WalknetConfig:
             raise ConfigError(
                 f"push_interval_s = {self.push_interval_s!r}: expected more than "
                 f"push_duration_s = {self.push_duration_s!r}"
+            )
+        if self.terrain_cell_bl > 2.0:
+            raise ConfigError(
+                f"terrain_cell_bl = {self.terrain_cell_bl!r}: expected at most 2 body lengths"
             )
         if self.terrain_amplitude_bl >= 0.3:
             raise ConfigError(
@@ -161,7 +170,7 @@ def _world(config: WalknetConfig, body_length: float) -> World:
         return FlatWorld()
     return UnevenWorld(
         amplitude=config.terrain_amplitude_bl * body_length,
-        cell=0.1 * body_length,
+        cell=config.terrain_cell_bl * body_length,
         extent=40 * body_length,  # wide enough that no walk leaves it
         seed=config.terrain_seed,
         smoothing=2,
@@ -182,6 +191,7 @@ def prepare(config: WalknetConfig, hexapod: HexapodModel | None = None) -> Prepa
             attitude=config.attitude is Switch.ON,
             attitude_kp=config.attitude_kp,
             attitude_kd=config.attitude_kd,
+            attitude_ki=config.attitude_ki,
         ),
     )
     pushes = None

@@ -46,9 +46,11 @@ class WalknetCompareConfig:
         push_force_bw: Push force of the rules arms, share of the body weight.
         push_interval_s: Mean time between pushes, s.
         terrain_amplitude_bl: Bump height of the attitude arms' terrain, body lengths.
+        terrain_cell_bl: Grid spacing of the terrain, body lengths.
         terrain_seed: Seed of the terrain.
         attitude_kp: Attitude controller: CTr speed per radian of tilt, 1/s.
         attitude_kd: Attitude controller: CTr speed per tilt speed.
+        attitude_ki: Attitude controller: posture offset speed per radian of tilt, 1/s.
         window_s: Window of the TCS-over-time curve, s.
         warmup_s: Seconds skipped by the metrics.
     """
@@ -58,9 +60,11 @@ class WalknetCompareConfig:
     push_force_bw: float = 0.1
     push_interval_s: float = 1.0
     terrain_amplitude_bl: float = 0.1
+    terrain_cell_bl: float = 0.25
     terrain_seed: int = 3
     attitude_kp: float = 10.0
     attitude_kd: float = 1.0
+    attitude_ki: float = 2.0
     window_s: float = 2.0
     warmup_s: float = 1.0
 
@@ -81,9 +85,11 @@ class WalknetCompareConfig:
             push_force_bw=self.push_force_bw,
             push_interval_s=self.push_interval_s,
             terrain_amplitude_bl=self.terrain_amplitude_bl,
+            terrain_cell_bl=self.terrain_cell_bl,
             terrain_seed=self.terrain_seed,
             attitude_kp=self.attitude_kp,
             attitude_kd=self.attitude_kd,
+            attitude_ki=self.attitude_ki,
             warmup_s=self.warmup_s,
         )
         settings = {

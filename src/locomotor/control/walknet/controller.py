@@ -75,6 +75,11 @@ class WalknetParams:
             action on the tilt).
         attitude_kd: CTr speed per tilt speed (proportional action; flies sense body
             rotation rates with their halteres).
+        attitude_ki: Speed of a stance leg's CTr posture offset per radian of tilt, 1/s:
+            the part of the correction that lasts from one step to the next.
+        posture_gain: Speed at which a CTr whose phase motion is done follows its posture
+            offset, 1/s.
+        posture_limit_deg: Largest posture offset, degrees.
         tilt_tau_ms: Time constant of the low-pass filter on roll and pitch, ms.
         gc_hold_ms: Unbroken ground contact that counts as a touch-down, ms (so a foot
             that bounces off is not yet in stance for rule 1).
@@ -92,6 +97,9 @@ class WalknetParams:
     attitude: bool = False
     attitude_kp: float = 10.0
     attitude_kd: float = 1.0
+    attitude_ki: float = 2.0
+    posture_gain: float = 50.0
+    posture_limit_deg: float = 20.0
     tilt_tau_ms: float = 10.0
     gc_hold_ms: float = 10.0
     min_dwell: float = 0.3
@@ -102,7 +110,8 @@ class WalknetParams:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
-        for name in ("attitude_kp", "attitude_kd", "initial_noise_mv", "gc_hold_ms"):
+        for name in ("attitude_kp", "attitude_kd", "attitude_ki", "posture_gain",
+                     "posture_limit_deg", "initial_noise_mv", "gc_hold_ms"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number >= 0")
@@ -170,6 +179,7 @@ class WalknetController:
         self.touched = np.zeros(N_LEGS, dtype=np.bool_)
         self.settled = np.zeros(N_LEGS, dtype=np.bool_)
         self.contact_time = np.zeros(N_LEGS)
+        self.posture = np.zeros(N_LEGS)
         self.joint_command = np.zeros((N_LEGS, N_JOINTS))
         self.command = self.joint_command.reshape(-1)
         self.current = np.zeros((N_LEGS, N_MOTOR))
@@ -210,6 +220,7 @@ class WalknetController:
         self.touched[:] = True
         self.settled[:] = True
         self.contact_time[:] = 0.0
+        self.posture[:] = 0.0
         self.neurons.v[:] = -65.0 + p.initial_noise_mv * rng.standard_normal(N_LEGS * N_MOTOR)
         self.neurons.u[:] = self.network.neurons.b * self.neurons.v
         self.neurons.spiked[:] = False
@@ -280,6 +291,10 @@ class WalknetController:
             self._attitude_weight,
             p.attitude_kp if p.attitude else 0.0,
             p.attitude_kd if p.attitude else 0.0,
+            p.attitude_ki if p.attitude else 0.0,
+            p.posture_gain,
+            math.radians(p.posture_limit_deg),
+            self.posture,
             self.joint_command,
             self._trace,
             t.gain,

@@ -86,6 +86,10 @@ def control_step(
     attitude_weight,
     attitude_kp,
     attitude_kd,
+    attitude_ki,
+    posture_gain,
+    posture_limit,
+    posture,
     command,
     trace,
     gain,
@@ -127,7 +131,12 @@ def control_step(
         neighbours: (6, k) neighbour legs, -1 padded.
         attitude_weight: (6, 2) fore-aft and lateral position of each leg (sign, scale).
         attitude_kp: CTr speed per radian of tilt, 1/s (integral action on the tilt).
-        attitude_kd: CTr speed per tilt speed (proportional action); both 0: off.
+        attitude_kd: CTr speed per tilt speed (proportional action).
+        attitude_ki: Speed of each leg's posture offset per radian of tilt, 1/s.
+        posture_gain: Speed at which a held CTr follows its posture offset, 1/s.
+        posture_limit: Largest posture offset, rad.
+        posture: (6,) CTr posture offset of each leg, rad (updated): added to every CTr
+            target, so the correction outlasts the stance it was made in.
         command: (6, 3) joint commands (the efference copy the position sensors read).
         trace: (36,) spike-rate traces, Hz.
         gain: (6, 3) rad per spike.
@@ -230,7 +239,8 @@ def control_step(
             if not frozen[leg, joint] and d != 0:
                 a = base + 2 * joint
                 pending = gain[leg, joint] * (trace[a] - trace[a + 1]) * tau_s
-                if (command[leg, joint] + pending - targets[leg, p, joint]) * d >= 0.0:
+                target = targets[leg, p, joint] + (posture[leg] if joint == CTR else 0.0)
+                if (command[leg, joint] + pending - target) * d >= 0.0:
                     frozen[leg, joint] = True
         drive[:] = 0.0
         for joint in range(3):
@@ -251,11 +261,20 @@ def control_step(
             # CTr speed kp * tilt + kd * tilt rate (kd: CTr angle in proportion to the tilt).
             tilt = attitude_weight[leg, 0] * pitch - attitude_weight[leg, 1] * roll
             tilt_rate = attitude_weight[leg, 0] * pitch_rate - attitude_weight[leg, 1] * roll_rate
-            extra = (attitude_kp * tilt + attitude_kd * tilt_rate) / gain[leg, CTR]
-            if extra > 0.0:
-                drive[2 * CTR + 1] += extra
+            # The posture offset integrates the tilt; a CTr whose motion is done follows it.
+            offset = posture[leg] - attitude_ki * tilt * dt
+            posture[leg] = min(max(offset, -posture_limit), posture_limit)
+            speed = -(attitude_kp * tilt + attitude_kd * tilt_rate)  # CTr speed, rad/s
+            if frozen[leg, CTR]:
+                a = base + 2 * CTR
+                pending = gain[leg, CTR] * (trace[a] - trace[a + 1]) * tau_s
+                error = targets[leg, p, CTR] + posture[leg] - command[leg, CTR] - pending
+                speed += posture_gain * error
+            extra = speed / gain[leg, CTR]
+            if extra < 0.0:
+                drive[2 * CTR + 1] -= extra  # depressor
             else:
-                drive[2 * CTR] -= extra
+                drive[2 * CTR] += extra  # levator
         top = inverse_rates[inverse_rates.shape[0] - 1]
         for m in range(6):
             rate = min(drive[m], top)
