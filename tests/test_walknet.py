@@ -344,3 +344,41 @@ def test_rule_one_waits_for_a_neighbour_to_touch_down_not_to_bounce(hexapod, ref
         obs.joint_pos[L2 * 3] = t.coxa_thresholds[L2, S12] - 0.02
         controller.step(obs, 1e-3)
     assert controller.phase[L2] == EARLY_SWING
+
+
+def _tilted(controller, roll, pitch):
+    obs = observation(controller)
+    # Quaternion of roll about x then pitch about y (small angles: the order does not matter).
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    obs.body_quat[:] = (cr * cp, sr * cp, cr * sp, -sr * sp)
+    return obs
+
+
+@pytest.mark.parametrize(("roll", "pitch", "down", "up"), [
+    (0.0, 0.05, (L1, 3), (L3, 5)),  # nose down: front legs push down, hind legs draw up
+    (0.05, 0.0, (R1, 4), (L1, L2)),  # left side up: right legs down, left legs up
+])
+def test_attitude_feedback_pushes_the_low_side_down(hexapod, reference, roll, pitch, down, up):
+    controller = make_controller(hexapod, reference, attitude=True, attitude_kd=0.0)
+    for leg in range(6):
+        put(controller, leg, LATE_STANCE)
+        # CTr and FTi done with the phase's motion (the coxa mid-way): only the attitude
+        # moves a CTr.
+        controller.joint_command[leg, 1:] = controller.tuning.targets[leg, LATE_STANCE, 1:]
+        controller.frozen[leg] = True
+    controller._last_tilt = (roll, pitch)  # a steady tilt
+    controller.step(_tilted(controller, roll, pitch), 1e-3)
+    for leg in down:
+        assert controller.current[leg, DEP] > 0.0 and controller.current[leg, LEV] == 0.0
+        assert controller.posture[leg] < 0.0
+    for leg in up:
+        assert controller.current[leg, LEV] > 0.0 and controller.current[leg, DEP] == 0.0
+        assert controller.posture[leg] > 0.0
+    off = make_controller(hexapod, reference, attitude=False)
+    for leg in range(6):
+        put(off, leg, LATE_STANCE)
+        off.joint_command[leg, 1:] = off.tuning.targets[leg, LATE_STANCE, 1:]
+        off.frozen[leg] = True
+    off.step(_tilted(off, roll, pitch), 1e-3)
+    assert (off.current[:, LEV] == 0.0).all() and (off.current[:, DEP] == 0.0).all()
