@@ -98,7 +98,7 @@ class WalknetConfig:
     attitude_kp: float = 10.0
     attitude_kd: float = 1.0
     attitude_ki: float = 2.0
-    push_force_bw: float = 0.1
+    push_force_bw: float = 0.05
     push_duration_s: float = 0.05
     push_interval_s: float = 1.0
     terrain_amplitude_bl: float = 0.1
@@ -266,7 +266,40 @@ def walk_metrics(prepared: PreparedWalknet, result: RunResult) -> dict[str, Any]
         coxa_correlation=dict(zip(LEG_NAMES, fit["coxa_correlation"] or [], strict=False)),
         measured_from_s=warmup,
     )
+    pushes = prepared.loop.perturbation
+    if isinstance(pushes, LateralPushes):
+        metrics.update(_push_response(pushes, rec.time, rec.body_pos, rec.body_quat,
+                                      spec.body_length))
     return _json_clean(metrics)
+
+
+def _push_response(
+    pushes: LateralPushes, times: np.ndarray, body_pos: np.ndarray, quat: np.ndarray,
+    body_length: float,
+) -> dict[str, Any]:
+    """How hard the pushes hit: the thorax's sideways speed during them and between them."""
+    from locomotor.analysis.gait import heading_series
+
+    dt = float(times[1] - times[0])
+    velocity = np.gradient(body_pos[:, :2], dt, axis=0)
+    heading = heading_series(quat)
+    sideways = np.abs(-np.sin(heading) * velocity[:, 0] + np.cos(heading) * velocity[:, 1])
+    starts = pushes.times[pushes.times < times[-1] - pushes.duration_s]
+    peaks = []
+    pushed = np.zeros(times.size, dtype=bool)
+    for start in starts:
+        inside = (times >= start) & (times < start + pushes.duration_s + 0.05)
+        pushed |= inside
+        if inside.any():
+            peaks.append(float(sideways[inside].max()))
+    quiet = sideways[~pushed]
+    return {
+        "pushes": len(peaks),
+        "push_peak_sideways_speed_bl_per_s": float(np.mean(peaks)) / body_length if peaks
+        else None,
+        "quiet_sideways_speed_bl_per_s": float(np.percentile(quiet, 95)) / body_length
+        if quiet.size else None,
+    }
 
 
 def _path_speed(

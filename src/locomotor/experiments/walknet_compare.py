@@ -57,7 +57,7 @@ class WalknetCompareConfig:
 
     duration: float = 20.0
     period_s: float = 0.2
-    push_force_bw: float = 0.1
+    push_force_bw: float = 0.05
     push_interval_s: float = 1.0
     terrain_amplitude_bl: float = 0.1
     terrain_cell_bl: float = 0.25
