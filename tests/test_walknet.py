@@ -382,3 +382,33 @@ def test_attitude_feedback_pushes_the_low_side_down(hexapod, reference, roll, pi
         off.frozen[leg] = True
     off.step(_tilted(off, roll, pitch), 1e-3)
     assert (off.current[:, LEV] == 0.0).all() and (off.current[:, DEP] == 0.0).all()
+
+
+def _arm(**settings):
+    from locomotor.experiments import walknet
+
+    config = walknet.WalknetConfig(**settings)
+    prepared = walknet.prepare(config)
+    result = prepared.loop.run(config.duration, np.random.default_rng(0))
+    assert result.unstable is None
+    return walknet.walk_metrics(prepared, result)
+
+
+def test_attitude_control_levels_the_body_on_uneven_terrain():
+    from locomotor.experiments.walknet import Perturb, Switch
+
+    off = _arm(duration=6.0, perturb=Perturb.TERRAIN, attitude=Switch.OFF)
+    on = _arm(duration=6.0, perturb=Perturb.TERRAIN, attitude=Switch.ON)
+    assert off["falls"] == on["falls"] == 0
+    assert on["rms_roll_deg"] <= 0.7 * off["rms_roll_deg"]
+    assert on["rms_pitch_deg"] <= 0.7 * off["rms_pitch_deg"]
+
+
+def test_without_the_rules_the_tripod_drifts_apart_under_pushes():
+    from locomotor.experiments.walknet import Perturb, Switch
+
+    off = _arm(duration=4.0, warmup_s=0.5, perturb=Perturb.PUSHES, rules=Switch.OFF)
+    on = _arm(duration=4.0, warmup_s=0.5, perturb=Perturb.PUSHES, rules=Switch.ON)
+    assert on["max_tripod_phase_error"] < 0.1 and on["phase_drift_cycles"] < 0.05
+    assert off["phase_drift_cycles"] > 0.5 and off["max_tripod_phase_error"] > 0.3
+    assert on["tcs"] > 0.75 > off["tcs"]
