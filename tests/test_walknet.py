@@ -20,7 +20,7 @@ from locomotor.control.walknet.reference import (
     solve_reference,
 )
 from locomotor.control.walknet.tuning import MOTOR_NEURONS, S1, S2, S11, S12, f_i_curve
-from locomotor.sim.loop import ClosedLoop
+from locomotor.sim.loop import hexapod_loop
 from locomotor.sim.model import build_hexapod_model
 from locomotor.sim.observation import Observation
 from locomotor.sim.rates import Rates
@@ -192,18 +192,8 @@ def test_rule_two_a_leg_at_aep_waits_for_its_neighbours_pep(hexapod, reference):
 
 
 def _walk(hexapod, reference, seed, duration, **params):
-    spec = hexapod.spec
     controller = WalknetController(hexapod, WalknetParams(**params), reference=reference)
-    loop = ClosedLoop(
-        hexapod.model,
-        Rates(1e-4, 1e-3, 2e-3),
-        hexapod.index,
-        spec.units,
-        controller,
-        contact_threshold=5e-4 * hexapod.weight,
-        max_speed=100 * spec.body_length,
-        contact_distance=spec.contact_distance,
-    )
+    loop = hexapod_loop(hexapod, Rates(1e-4, 1e-3, 2e-3), controller)
     result = loop.run(duration, np.random.default_rng(seed))
     assert result.unstable is None
     return controller, result.recording

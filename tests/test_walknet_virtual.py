@@ -25,7 +25,7 @@ from locomotor.control.walknet.virtual import (
     learn_timing,
 )
 from locomotor.neural.arena import edge_phase_error
-from locomotor.sim.loop import ClosedLoop
+from locomotor.sim.loop import hexapod_loop
 from locomotor.sim.model import build_hexapod_model
 from locomotor.sim.rates import Rates
 
@@ -152,16 +152,7 @@ def _walk(hexapod, reference, seed, duration, virtual=None, estimator=None):
     controller = WalknetController(hexapod, WalknetParams(), reference=reference)
     controller.virtual = virtual
     wrapped = controller if estimator is None else EstimatingController(controller, estimator)
-    loop = ClosedLoop(
-        hexapod.model,
-        Rates(1e-4, 1e-3, 2e-3),
-        hexapod.index,
-        spec.units,
-        wrapped,
-        contact_threshold=5e-4 * hexapod.weight,
-        max_speed=100 * spec.body_length,
-        contact_distance=spec.contact_distance,
-    )
+    loop = hexapod_loop(hexapod, Rates(1e-4, 1e-3, 2e-3), wrapped)
     result = loop.run(duration, np.random.default_rng(seed))
     assert result.unstable is None
     rec = result.recording

@@ -105,6 +105,17 @@ def apply_overrides(config: Any, overrides: Sequence[str], experiment_id: str) -
         raise ConfigError(str(error)) from None
 
 
+def json_clean(value: Any) -> Any:
+    """``to_jsonable``, and NaN or infinity become None, so that the JSON is strict."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: json_clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_clean(v) for v in value]
+    return to_jsonable(value)
+
+
 def to_jsonable(value: Any) -> Any:
     """Plain JSON types for a config (dataclasses, enums, tuples, numpy scalars)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):

@@ -21,9 +21,9 @@ from locomotor.bodies.legs import LEG_NAMES
 from locomotor.bodies.similarity import model_joint_inertia, strouhal_squared
 from locomotor.control.cpg_walker import CpgWalker, CpgWalkerParams, motor_profile
 from locomotor.control.gaits import Gait, gait_offsets
-from locomotor.experiments.config import ConfigError, to_jsonable
+from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
 from locomotor.experiments.registry import RunOptions
-from locomotor.sim.loop import ClosedLoop, RunResult
+from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
 from locomotor.sim.rates import Rates
 from locomotor.worlds.terrain import FlatWorld, StepWorld, World
@@ -212,16 +212,8 @@ def prepare(config: HexapodCpgConfig) -> PreparedRun:
     spec = preset(config.body.value)
     world = world_for(config, spec)
     hexapod = build_hexapod_model(spec, world, config.physics_dt)
-    loop = ClosedLoop(
-        hexapod.model,
-        config.rates(),
-        hexapod.index,
-        spec.units,
-        build_walker(config),
-        contact_threshold=config.contact_threshold_bw * hexapod.weight,
-        max_speed=100 * spec.body_length,
-        contact_distance=spec.contact_distance,
-    )
+    loop = hexapod_loop(hexapod, config.rates(), build_walker(config),
+                        contact_threshold_bw=config.contact_threshold_bw)
     return PreparedRun(config=config, hexapod=hexapod, loop=loop)
 
 
@@ -272,7 +264,7 @@ def gait_metrics(prepared: PreparedRun, result: RunResult) -> dict[str, Any]:
     )
     if isinstance(config, HexapodCpgStepConfig):
         metrics.update(_step_metrics(config, spec, rec))
-    return _json_clean(metrics)
+    return json_clean(metrics)
 
 
 def _step_metrics(config: HexapodCpgStepConfig, spec: HexapodSpec, rec: Any) -> dict[str, Any]:
@@ -289,17 +281,6 @@ def _step_metrics(config: HexapodCpgStepConfig, spec: HexapodSpec, rec: Any) -> 
         "max_x_m": float(x.max()),
         "climbed": climbed,
     }
-
-
-def _json_clean(value: Any) -> Any:
-    """NaN and inf become None so that metrics.json is strict JSON."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_clean(v) for v in value]
-    return to_jsonable(value)
 
 
 def write_plots(prepared: PreparedRun, result: RunResult, out_dir: Path) -> list[str]:

@@ -26,9 +26,9 @@ from locomotor.control.walknet.analysis import (
     tripod_error,
 )
 from locomotor.control.walknet.controller import WalknetController, WalknetParams
-from locomotor.experiments.config import ConfigError, to_jsonable
+from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
 from locomotor.experiments.registry import RunOptions
-from locomotor.sim.loop import ClosedLoop, RunResult
+from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
 from locomotor.sim.perturbation import LateralPushes
 from locomotor.sim.rates import Rates
@@ -202,17 +202,8 @@ def prepare(config: WalknetConfig, hexapod: HexapodModel | None = None) -> Prepa
             config.push_duration_s,
             config.push_interval_s,
         )
-    loop = ClosedLoop(
-        hexapod.model,
-        config.rates(),
-        hexapod.index,
-        spec.units,
-        controller,
-        contact_threshold=config.contact_threshold_bw * hexapod.weight,
-        max_speed=100 * spec.body_length,
-        contact_distance=spec.contact_distance,
-        perturbation=pushes,
-    )
+    loop = hexapod_loop(hexapod, config.rates(), controller,
+                        contact_threshold_bw=config.contact_threshold_bw, perturbation=pushes)
     return PreparedWalknet(config=config, hexapod=hexapod, controller=controller, loop=loop)
 
 
@@ -270,7 +261,7 @@ def walk_metrics(prepared: PreparedWalknet, result: RunResult) -> dict[str, Any]
     if isinstance(pushes, LateralPushes):
         metrics.update(_push_response(pushes, rec.time, rec.body_pos, rec.body_quat,
                                       spec.body_length))
-    return _json_clean(metrics)
+    return json_clean(metrics)
 
 
 def _push_response(
@@ -317,16 +308,6 @@ def _path_speed(
     xy = body_pos[rows, :2]
     length = float(np.linalg.norm(np.diff(xy, axis=0), axis=1).sum())
     return length / float(times[rows[-1]] - times[rows[0]])
-
-
-def _json_clean(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_clean(v) for v in value]
-    return to_jsonable(value)
 
 
 def learn_virtual_sensors(

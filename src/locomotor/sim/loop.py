@@ -13,6 +13,7 @@ import numpy as np
 from locomotor.bodies.mjcf import Units
 from locomotor.sim.controller import Controller
 from locomotor.sim.index import LeggedIndex
+from locomotor.sim.model import HexapodModel
 from locomotor.sim.observation import SensorReader
 from locomotor.sim.perturbation import Perturbation
 from locomotor.sim.rates import Rates
@@ -211,3 +212,36 @@ class ClosedLoop:
             recorder.record(obs, command, controller.signals())
         wall = time.perf_counter() - started
         return RunResult(recorder.result(), float(data.time), wall, unstable)
+
+
+def hexapod_loop(
+    hexapod: HexapodModel,
+    rates: Rates,
+    controller: Controller,
+    contact_threshold_bw: float = 5e-4,
+    perturbation: Perturbation | None = None,
+) -> ClosedLoop:
+    """The closed loop of a compiled hexapod, with the body's own contact settings.
+
+    Args:
+        hexapod: The compiled body and world.
+        rates: Physics (the model's), control and recording rates.
+        controller: The controller.
+        contact_threshold_bw: Foot force counted as ground contact, share of body weight.
+        perturbation: Disturbance applied before every control step's physics, or None.
+
+    Returns:
+        The loop; a body moving faster than 100 body lengths per second counts as flown off.
+    """
+    spec = hexapod.spec
+    return ClosedLoop(
+        hexapod.model,
+        rates,
+        hexapod.index,
+        spec.units,
+        controller,
+        contact_threshold=contact_threshold_bw * hexapod.weight,
+        max_speed=100 * spec.body_length,
+        contact_distance=spec.contact_distance,
+        perturbation=perturbation,
+    )
