@@ -17,26 +17,14 @@ from locomotor.control.walknet.reference import (
     LATE_STANCE,
     LATE_SWING,
     TipPath,
-    solve_reference,
 )
 from locomotor.control.walknet.tuning import MOTOR_NEURONS, S1, S2, S11, S12, f_i_curve
 from locomotor.sim.loop import hexapod_loop
-from locomotor.sim.model import build_hexapod_model
 from locomotor.sim.observation import Observation
 from locomotor.sim.rates import Rates
 
 L1, L2, L3, R1 = 0, 1, 2, 3
 PRO, RET, LEV, DEP, EXT, FLX = range(6)
-
-
-@pytest.fixture(scope="module")
-def hexapod():
-    return build_hexapod_model(fly())
-
-
-@pytest.fixture(scope="module")
-def reference(hexapod):
-    return solve_reference(hexapod, TipPath())
 
 
 def make_controller(hexapod, reference, **params):

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from locomotor.analysis.gait import gait_summary
-from locomotor.bodies.hexapod import fly
 from locomotor.control.walknet import kernel
 from locomotor.control.walknet.controller import TRIPOD_A, WalknetController, WalknetParams
 from locomotor.control.walknet.reference import (
@@ -14,8 +13,6 @@ from locomotor.control.walknet.reference import (
     EARLY_SWING,
     N_LEGS,
     N_PHASES,
-    TipPath,
-    solve_reference,
 )
 from locomotor.control.walknet.virtual import (
     EstimatingController,
@@ -26,7 +23,6 @@ from locomotor.control.walknet.virtual import (
 )
 from locomotor.neural.arena import edge_phase_error
 from locomotor.sim.loop import hexapod_loop
-from locomotor.sim.model import build_hexapod_model
 from locomotor.sim.rates import Rates
 
 PERIOD = 0.25
@@ -135,16 +131,6 @@ def test_estimator_predicts_a_periodic_log_exactly():
 
 
 # --- closed loop ---------------------------------------------------------------------------
-
-
-@pytest.fixture(scope="module")
-def hexapod():
-    return build_hexapod_model(fly())
-
-
-@pytest.fixture(scope="module")
-def reference(hexapod):
-    return solve_reference(hexapod, TipPath())
 
 
 def _walk(hexapod, reference, seed, duration, virtual=None, estimator=None):

@@ -317,7 +317,7 @@ def run(config: HexapodCpgConfig, options: RunOptions) -> dict[str, Any]:
     Writes ``config.json`` (the resolved config), ``model.xml``, ``metrics.json``,
     ``timeseries.npz``, PNG plots and, with ``options.video``, ``video.mp4``.
     """
-    from locomotor.experiments.output import ProgressBar, attach_video
+    from locomotor.experiments.output import ProgressBar, attach_video, finish_run
 
     prepared = prepare(config)  # every check happens here, before anything is written
     out_dir = options.out_dir
@@ -336,9 +336,4 @@ def run(config: HexapodCpgConfig, options: RunOptions) -> dict[str, Any]:
     result.recording.save(str(out_dir / "timeseries.npz"))
     metrics = gait_metrics(prepared, result)
     write_plots(prepared, result, out_dir)
-    if video is not None:
-        video.write(out_dir / "video.mp4")
-        video.close()
-    metrics["notes"] = notes
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    return metrics
+    return finish_run(out_dir, metrics, video, notes)

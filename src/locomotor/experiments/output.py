@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from types import TracebackType
 
 import mujoco
@@ -55,3 +57,15 @@ def attach_video(
         print(f"locomotor: {message}", file=sys.stderr)
         return None, None, [message]
     return recorder, recorder.maybe_capture, []
+
+
+def finish_run(
+    out_dir: Path, metrics: dict, video: VideoRecorder | None, notes: list[str]
+) -> dict:
+    """Write ``video.mp4`` (when recorded) and ``metrics.json`` (with the notes); the metrics."""
+    if video is not None:
+        video.write(out_dir / "video.mp4")
+        video.close()
+    metrics["notes"] = notes
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    return metrics

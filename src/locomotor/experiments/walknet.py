@@ -388,7 +388,7 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
     ``events.json`` (the networks' event log) and PNG plots; ``options.video`` adds
     ``video.mp4``.
     """
-    from locomotor.experiments.output import ProgressBar, attach_video
+    from locomotor.experiments.output import ProgressBar, attach_video, finish_run
 
     prepared = prepare(config)  # every check happens here, before anything is written
     out_dir = options.out_dir
@@ -418,12 +418,7 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
     (out_dir / "events.json").write_text(json.dumps(
         [[round(t, 9), leg, code] for t, leg, code in prepared.controller.events]) + "\n")
     write_plots(prepared, result, out_dir)
-    if video is not None:
-        video.write(out_dir / "video.mp4")
-        video.close()
-    metrics["notes"] = notes
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    return metrics
+    return finish_run(out_dir, metrics, video, notes)
 
 
 __all__ = ["Perturb", "Sensors", "Switch", "WalknetConfig", "prepare", "run", "walk_metrics"]
