@@ -22,10 +22,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
+from locomotor.sim.kinematics import LegKinematics
 from locomotor.sim.model import HexapodModel
 
 EARLY_STANCE, LATE_STANCE, EARLY_SWING, LATE_SWING = range(4)
@@ -144,12 +144,6 @@ class LegReference:
         return np.searchsorted(starts, np.mod(tau, 1.0), side="right") - 1
 
 
-def _leg_dofs(hexapod: HexapodModel, leg: int) -> tuple[np.ndarray, np.ndarray]:
-    index = hexapod.index
-    joints = np.arange(leg * N_JOINTS, (leg + 1) * N_JOINTS)
-    return index.joint_qpos[joints], index.joint_qvel[joints]
-
-
 def solve_reference(
     hexapod: HexapodModel, path: TipPath, n_samples: int = 200, iterations: int = 50
 ) -> LegReference:
@@ -170,58 +164,22 @@ def solve_reference(
     """
     if not (isinstance(n_samples, int) and n_samples >= 8):
         raise ValueError(f"n_samples = {n_samples!r}: expected an integer >= 8")
-    model, index, spec = hexapod.model, hexapod.index, hexapod.spec
-    length_unit = spec.units.length
-    data = mujoco.MjData(model)
-    root = index.root_qpos
-    data.qpos[:] = model.qpos0
-    data.qpos[root : root + 3] = 0.0
-    data.qpos[root + 3 : root + 7] = (1.0, 0.0, 0.0, 0.0)
-    mujoco.mj_kinematics(model, data)
-    foot_geoms = index.foot_geom
-    rest = data.geom_xpos[foot_geoms].copy() - data.xpos[index.root_body]
-
+    spec = hexapod.spec
+    kinematics = LegKinematics(hexapod)
     tau = np.arange(n_samples) / n_samples
-    offsets = path.offsets(tau, spec.body_length) / length_unit  # model units
-    targets = np.repeat(rest[None], n_samples, axis=0)
+    offsets = path.offsets(tau, spec.body_length)
+    targets = np.repeat(kinematics.rest_feet[None], n_samples, axis=0)
     for leg in range(N_LEGS):
-        shift = path.shift_bl[leg % 3] * spec.body_length / length_unit
-        targets[:, leg, 0] += shift + offsets[:, 0]
+        targets[:, leg, 0] += path.shift_bl[leg % 3] * spec.body_length + offsets[:, 0]
         targets[:, leg, 2] += offsets[:, 1]
-
     joints = np.zeros((n_samples, N_LEGS, N_JOINTS))
     tips = np.zeros_like(targets)
-    jacp = np.zeros((3, model.nv))
-    damping = (1e-3 * spec.body_length / length_unit) ** 2
-    low, high = index.ctrl_low.reshape(N_LEGS, N_JOINTS), index.ctrl_high.reshape(N_LEGS, 3)
     for leg in range(N_LEGS):
-        qadr, vadr = _leg_dofs(hexapod, leg)
-        q = np.zeros(N_JOINTS)
-        # Two passes: the second starts the first sample from where the cycle ended.
-        for sweep in range(2):
-            for k in range(n_samples):
-                for _ in range(iterations):
-                    data.qpos[qadr] = q
-                    mujoco.mj_kinematics(model, data)
-                    mujoco.mj_comPos(model, data)
-                    tip = data.geom_xpos[foot_geoms[leg]]
-                    error = targets[k, leg] - tip
-                    if np.linalg.norm(error) < 1e-6 * spec.body_length / length_unit:
-                        break
-                    mujoco.mj_jacGeom(model, data, jacp, None, foot_geoms[leg])
-                    jac = jacp[:, vadr]
-                    step = jac.T @ np.linalg.solve(jac @ jac.T + damping * np.eye(3), error)
-                    q = np.clip(q + step, low[leg], high[leg])
-                if sweep == 1:
-                    joints[k, leg] = q
-                    tips[k, leg] = data.geom_xpos[foot_geoms[leg]]
-    reference = LegReference(
-        path=path,
-        tau=tau,
-        joints=joints,
-        tips=tips * length_unit,
-        targets=targets * length_unit,
-    )
+        # Two sweeps: the second starts the first sample from where the cycle ended.
+        joints[:, leg], tips[:, leg] = kinematics.solve(
+            leg, targets[:, leg], iterations=iterations, sweeps=2
+        )
+    reference = LegReference(path=path, tau=tau, joints=joints, tips=tips, targets=targets)
     if reference.max_tip_error > 0.02 * spec.body_length:
         raise ValueError(
             f"path: the legs cannot reach the tip path (largest tip error "
