@@ -1,6 +1,6 @@
 """The built-in experiments (imported by :func:`locomotor.experiments.registry.experiments`)."""
 
-from locomotor.experiments import hexapod_cpg, mb_readout, walknet, walknet_compare
+from locomotor.experiments import hexapod_cpg, mb_readout, sns_signals, walknet, walknet_compare
 from locomotor.experiments.registry import Experiment, register
 
 register(
@@ -44,5 +44,23 @@ register(
         "vs on over uneven terrain (same start and seed)",
         default_config=walknet_compare.WalknetCompareConfig(),
         run=walknet_compare.run,
+    )
+)
+register(
+    Experiment(
+        id="sns-strain-filter-v1",
+        description="Drosophibot campaniform-sensilla filter (eq. 6, fig. 7): trapezoidal loads "
+        "of increasing loading rate; peak encodes the rate, constant load adapts away",
+        default_config=sns_signals.SnsStrainFilterConfig(),
+        run=sns_signals.run_strain_filter,
+    )
+)
+register(
+    Experiment(
+        id="sns-proprioception-v1",
+        description="Drosophibot 4-population joint proprioception (figs. 6, 12): ramp-and-hold "
+        "extension/flexion at two speeds; each population responds only to its own quantity",
+        default_config=sns_signals.SnsProprioceptionConfig(),
+        run=sns_signals.run_proprioception,
     )
 )

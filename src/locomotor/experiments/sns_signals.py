@@ -1,0 +1,923 @@
+"""Experiments ``sns-strain-filter-v1`` and ``sns-proprioception-v1``: Drosophibot's sensors.
+
+Two checks of the synthetic-nervous-system sensory encoders of the Drosophibot paper
+(SPEC A6, :mod:`locomotor.neural.encoders`), each a short open-loop signal run through the
+existing encoder, no body and no randomness:
+
+* ``sns-strain-filter-v1`` (paper figure 7): a series of trapezoidal loads, all of one plateau
+  height, each loading (and unloading) faster than the one before, goes through the
+  campaniform-sensilla filter of eq. 6 (``x_i = x_{i-1} + dt/tau (-x_{i-1} + u_i)``,
+  ``y_i = u_i - x_i``). The afferent is active while the load rises; its peak must grow
+  strictly with the loading rate (``peaks_strictly_increasing``), and a constant load must
+  adapt away: the response at the end of every plateau must be below ``max_plateau_share``
+  (default 5%) of that trapezoid's peak (``plateau_adapted``). A constant sensor bias is added
+  to the whole load (the filter starts unadapted, at zero); it adapts away during the rest
+  before the first trapezoid (``bias_residual_share``) and does not change the peaks, as the
+  filter is linear. ``peak_vs_continuous_max_relative_error`` compares each peak with the
+  continuous first-order high-pass response to a ramp of rate ``r`` and duration ``T``,
+  ``gain r tau (1 - exp(-T / tau))``.
+* ``sns-proprioception-v1`` (paper figures 6 and 12): a ramp-and-hold joint motion, for each
+  speed in turn: extend from the neutral angle by ``amplitude_rad`` and back, then flex by
+  the same amplitude and back, with holds between, goes through the four-population encoder
+  (extension angle past neutral, flexion angle past neutral, extension speed, flexion speed;
+  each rectified and scaled to ``[0, R]``). Every population must respond at every sample
+  where its own quantity is present (the joint past neutral on its side, or moving in its
+  direction) and stay at 0, within ``tolerance_mv``, at every other sample
+  (``selective``). Note that returning from extension is flexion *speed* at an
+  *extension* angle, so the protocol separates the four quantities.
+
+Units: drosophibot scale, angles in rad, angular velocities in rad/s, times in s, neural
+activities in mV (network range ``R``, default 20 mV), loads in arbitrary load units (the
+strain gauge's reading; ``gain_mv`` maps them to mV).
+
+Sampling: each ramp, plateau, hold or rest lasts a whole number of steps,
+``round(duration / dt_s)``; the metrics report the durations and rates actually used.
+Ramps are sampled at their end points, so a ramp of ``n`` steps reaches its target exactly
+at its last sample, and the velocity of a joint ramp is the backward difference of its
+angle.
+
+Outputs in ``options.out_dir``: ``config.json``, ``metrics.json``, ``traces.npz`` (the time
+series) and the plots ``strain_responses.png`` and ``peak_vs_loading_rate.png``
+(strain filter) or ``proprioception.png`` (proprioception). Both runs are deterministic:
+``options.seed`` is recorded but draws nothing.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from locomotor.experiments.config import ConfigError, to_jsonable
+from locomotor.experiments.registry import RunOptions
+from locomotor.neural.encoders import (
+    DEFAULT_RANGE_MV,
+    ProprioceptionParams,
+    Proprioceptor,
+    StrainFilterMethod,
+    StrainFilterParams,
+    encode_proprioception,
+    filter_strain,
+    strain_state,
+)
+
+__all__ = [
+    "PROPRIOCEPTION_ID",
+    "STRAIN_FILTER_ID",
+    "ProprioceptionResult",
+    "SnsProprioceptionConfig",
+    "SnsStrainFilterConfig",
+    "StrainFilterResult",
+    "TrapezoidSeries",
+    "compute_proprioception",
+    "compute_strain_filter",
+    "joint_protocol",
+    "run_proprioception",
+    "run_strain_filter",
+    "selectivity",
+    "trapezoid_series",
+]
+
+STRAIN_FILTER_ID = "sns-strain-filter-v1"
+PROPRIOCEPTION_ID = "sns-proprioception-v1"
+
+_MAX_SAMPLES = 2_000_000
+"""Most samples a run may simulate (a guard against a tiny ``dt_s``)."""
+
+_POPULATION_NAMES = {
+    Proprioceptor.EXTENSION_ANGLE: "extension_angle",
+    Proprioceptor.FLEXION_ANGLE: "flexion_angle",
+    Proprioceptor.EXTENSION_SPEED: "extension_speed",
+    Proprioceptor.FLEXION_SPEED: "flexion_speed",
+}
+
+# Paper figure 6 colours: extension angle blue, flexion angle red, extension speed purple,
+# flexion speed orange.
+_POPULATION_COLOURS = {
+    Proprioceptor.EXTENSION_ANGLE: "tab:blue",
+    Proprioceptor.FLEXION_ANGLE: "tab:red",
+    Proprioceptor.EXTENSION_SPEED: "tab:purple",
+    Proprioceptor.FLEXION_SPEED: "tab:orange",
+}
+
+
+# --------------------------------------------------------------------------------------------
+# Validation helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _finite(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ConfigError(f"{name} = {value!r}: expected a finite number")
+    return float(value)
+
+
+def _positive(name: str, value: object, unit: str) -> float:
+    number = _finite(name, value)
+    if not number > 0.0:
+        raise ConfigError(f"{name} = {value!r}: expected a number > 0 ({unit})")
+    return number
+
+
+def _at_least(name: str, value: object, minimum: float, unit: str) -> float:
+    number = _finite(name, value)
+    if not number >= minimum:
+        raise ConfigError(f"{name} = {value!r}: expected a number >= {minimum!r} ({unit})")
+    return number
+
+
+def _bool(name: str, value: object) -> None:
+    if not isinstance(value, bool):
+        raise ConfigError(f"{name} = {value!r}: expected true or false")
+
+
+def _positive_tuple(name: str, value: object, unit: str) -> tuple[float, ...]:
+    if not isinstance(value, tuple | list) or len(value) == 0:
+        raise ConfigError(f"{name} = {value!r}: expected one or more numbers > 0 ({unit})")
+    for item in value:
+        if isinstance(item, bool) or not isinstance(item, int | float):
+            raise ConfigError(f"{name} = {value!r}: expected numbers > 0 ({unit}), got {item!r}")
+        if not math.isfinite(item) or not item > 0.0:
+            raise ConfigError(f"{name} = {value!r}: expected numbers > 0 ({unit}), got {item!r}")
+    return tuple(float(item) for item in value)
+
+
+def _steps(duration_s: float, dt_s: float) -> int:
+    """Whole steps a duration lasts at ``dt_s`` (at least 0)."""
+    return int(round(duration_s / dt_s))
+
+
+def _check_seed(seed: object) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"seed = {seed!r}: expected an integer >= 0")
+    return seed
+
+
+def _write_json(path: Path, payload: Any) -> None:
+    path.write_text(json.dumps(payload, indent=2, sort_keys=True) + "\n")
+
+
+# --------------------------------------------------------------------------------------------
+# sns-strain-filter-v1
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SnsStrainFilterConfig:
+    """Config of ``sns-strain-filter-v1`` (paper figure 7).
+
+    Attributes:
+        dt_s: Sampling step, s, > 0 (and <= ``tau_s`` with the euler method).
+        tau_s: Adaptation time constant ``tau`` of eq. 6, s, > 0.
+        method: Discretisation of the low-pass stage (euler: eq. 6 as written).
+        gain_mv: mV per load unit, > 0.
+        rectify: Clip the response to ``[0, range_mv]`` (only loading excites the afferent).
+        range_mv: Network range ``R``, mV, > 0.
+        load_height: Plateau height of every trapezoid, load units, > 0.
+        load_bias: Constant sensor bias added to the whole load, load units (any finite).
+        ramp_durations_s: Rise (and fall) time of each trapezoid, s, in run order; at least
+            two, each at least one step, strictly decreasing in whole steps (so the loading
+            rates ``load_height / duration`` strictly increase).
+        plateau_s: Plateau duration, s, at least one step (long against ``tau_s`` so that
+            the constant load adapts away).
+        rest_s: Unloaded rest before each trapezoid (and after the last), s, at least one
+            step.
+        max_plateau_share: Largest end-of-plateau response allowed, as a share of the peak,
+            in (0, 1).
+    """
+
+    dt_s: float = 0.001
+    tau_s: float = 0.1
+    method: StrainFilterMethod = StrainFilterMethod.EULER
+    gain_mv: float = 20.0
+    rectify: bool = True
+    range_mv: float = DEFAULT_RANGE_MV
+    load_height: float = 1.0
+    load_bias: float = 0.2
+    ramp_durations_s: tuple[float, ...] = (0.8, 0.4, 0.2, 0.1, 0.05)
+    plateau_s: float = 1.0
+    rest_s: float = 1.0
+    max_plateau_share: float = 0.05
+
+    def __post_init__(self) -> None:
+        if isinstance(self.method, str) and not isinstance(self.method, StrainFilterMethod):
+            try:  # accept the method's name, as the command line writes it
+                object.__setattr__(self, "method", StrainFilterMethod(self.method))
+            except ValueError:
+                pass  # refused, naming the field, by validate()
+        self.validate()
+
+    def validate(self) -> None:
+        """Check every field (called on construction and again by the run).
+
+        Raises:
+            ConfigError: Naming the first bad field, its value and what was expected.
+        """
+        dt = _positive("dt_s", self.dt_s, "s")
+        tau = _positive("tau_s", self.tau_s, "s")
+        if not isinstance(self.method, StrainFilterMethod):
+            choices = [member.value for member in StrainFilterMethod]
+            raise ConfigError(f"method = {self.method!r}: expected one of {choices}")
+        if self.method is StrainFilterMethod.EULER and dt > tau:
+            raise ConfigError(
+                f"dt_s = {self.dt_s!r}: expected <= tau_s = {self.tau_s!r} s with the euler "
+                "method (eq. 6 overshoots beyond)"
+            )
+        _positive("gain_mv", self.gain_mv, "mV per load unit")
+        _bool("rectify", self.rectify)
+        _positive("range_mv", self.range_mv, "mV")
+        _positive("load_height", self.load_height, "load units")
+        _finite("load_bias", self.load_bias)
+        ramps = _positive_tuple("ramp_durations_s", self.ramp_durations_s, "s")
+        if len(ramps) < 2:
+            raise ConfigError(
+                f"ramp_durations_s = {self.ramp_durations_s!r}: expected at least two ramps"
+            )
+        steps = [_steps(duration, dt) for duration in ramps]
+        if min(steps) < 1:
+            raise ConfigError(
+                f"ramp_durations_s = {self.ramp_durations_s!r}: expected every ramp to last at "
+                f"least one step of dt_s = {self.dt_s!r} s"
+            )
+        if any(later >= earlier for earlier, later in zip(steps, steps[1:], strict=False)):
+            raise ConfigError(
+                f"ramp_durations_s = {self.ramp_durations_s!r}: expected strictly decreasing "
+                f"durations in whole steps of dt_s (increasing loading rates), got {steps} steps"
+            )
+        for name in ("plateau_s", "rest_s"):
+            duration = _positive(name, getattr(self, name), "s")
+            if _steps(duration, dt) < 1:
+                raise ConfigError(
+                    f"{name} = {getattr(self, name)!r}: expected at least one step of "
+                    f"dt_s = {self.dt_s!r} s"
+                )
+        share = _finite("max_plateau_share", self.max_plateau_share)
+        if not 0.0 < share < 1.0:
+            raise ConfigError(
+                f"max_plateau_share = {self.max_plateau_share!r}: expected a share in (0, 1)"
+            )
+        plateau, rest = _steps(self.plateau_s, dt), _steps(self.rest_s, dt)
+        total = rest + sum(2 * n + plateau + rest for n in steps)
+        if total > _MAX_SAMPLES:
+            raise ConfigError(
+                f"dt_s = {self.dt_s!r}: the run would take {total} samples, expected at most "
+                f"{_MAX_SAMPLES} (a larger dt_s or shorter durations)"
+            )
+
+    def filter_params(self) -> StrainFilterParams:
+        """The campaniform-sensilla filter this config describes (one channel).
+
+        Raises:
+            ConfigError: On a value the encoder refuses.
+        """
+        try:
+            return StrainFilterParams(
+                n_channels=1,
+                tau_s=self.tau_s,
+                gain_mv=self.gain_mv,
+                rectify=self.rectify,
+                range_mv=self.range_mv,
+                method=self.method,
+            )
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
+
+
+@dataclass(frozen=True, eq=False)
+class TrapezoidSeries:
+    """A load series of trapezoids and where each part of each trapezoid lies.
+
+    Attributes:
+        time_s: (K,) sample times, s (the first sample at ``dt_s``).
+        load: (K,) load, load units (bias included).
+        onset: (n,) index of each trapezoid's first rising sample.
+        ramp_steps: (n,) rise (= fall) steps of each trapezoid.
+        plateau_steps: Plateau steps (all trapezoids).
+        rest_steps: Rest steps before each trapezoid and after the last.
+    """
+
+    time_s: np.ndarray
+    load: np.ndarray
+    onset: np.ndarray
+    ramp_steps: np.ndarray
+    plateau_steps: int
+    rest_steps: int
+
+    def rise_end(self, k: int) -> int:
+        """Index of the last rising sample of trapezoid ``k`` (the load reaches the plateau)."""
+        return int(self.onset[k] + self.ramp_steps[k] - 1)
+
+    def plateau_end(self, k: int) -> int:
+        """Index of the last plateau sample of trapezoid ``k``."""
+        return self.rise_end(k) + self.plateau_steps
+
+    def stop(self, k: int) -> int:
+        """Index one past the last falling sample of trapezoid ``k``."""
+        return self.plateau_end(k) + int(self.ramp_steps[k]) + 1
+
+
+def trapezoid_series(config: SnsStrainFilterConfig) -> TrapezoidSeries:
+    """The load of ``sns-strain-filter-v1``: rest, then per ramp a trapezoid and a rest.
+
+    A ramp of ``n`` steps rises as ``h j / n``, ``j = 1 .. n`` (the plateau height at its last
+    sample) and falls as ``h (1 - j / n)``; ``load_bias`` is added everywhere.
+
+    Args:
+        config: A valid config.
+
+    Returns:
+        The series.
+    """
+    dt, height = config.dt_s, config.load_height
+    plateau, rest = _steps(config.plateau_s, dt), _steps(config.rest_s, dt)
+    ramp_steps = np.array([_steps(d, dt) for d in config.ramp_durations_s])
+    parts = [np.zeros(rest)]
+    onset = []
+    position = rest
+    for n in ramp_steps:
+        fraction = np.arange(1, n + 1) / n
+        onset.append(position)
+        parts += [height * fraction, np.full(plateau, height), height * (1.0 - fraction)]
+        parts.append(np.zeros(rest))
+        position += 2 * n + plateau + rest
+    load = np.concatenate(parts) + config.load_bias
+    time_s = np.arange(1, load.size + 1) * dt
+    return TrapezoidSeries(
+        time_s=time_s,
+        load=load,
+        onset=np.array(onset),
+        ramp_steps=ramp_steps,
+        plateau_steps=plateau,
+        rest_steps=rest,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class StrainFilterResult:
+    """What :func:`compute_strain_filter` produced.
+
+    Attributes:
+        metrics: JSON-ready metrics (``metrics.json``).
+        series: The load series.
+        response_mv: (K,) afferent response, mV.
+    """
+
+    metrics: dict[str, Any]
+    series: TrapezoidSeries
+    response_mv: np.ndarray
+
+
+def compute_strain_filter(config: SnsStrainFilterConfig, seed: int = 0) -> StrainFilterResult:
+    """Filter the trapezoid series and measure peaks and adaptation (writes nothing).
+
+    Args:
+        config: The config (validated again here).
+        seed: Recorded only.
+
+    Returns:
+        The result.
+
+    Raises:
+        ConfigError: On a bad config or seed.
+    """
+    if not isinstance(config, SnsStrainFilterConfig):
+        raise ConfigError(f"config: expected an SnsStrainFilterConfig, got {type(config).__name__}")
+    config.validate()
+    seed = _check_seed(seed)
+    params = config.filter_params()
+    series = trapezoid_series(config)
+    initial = strain_state(params, 0.0)  # switched on unloaded: the bias is not yet adapted
+    responses, _ = filter_strain(params, series.load[:, None], config.dt_s, state=initial)
+    response = responses[:, 0]
+
+    dt, tau, gain = config.dt_s, config.tau_s, config.gain_mv
+    durations = series.ramp_steps * dt
+    rates = config.load_height / durations
+    peaks, peak_times, plateau_ends, shares, continuous = [], [], [], [], []
+    for k in range(series.onset.size):
+        start = int(series.onset[k])
+        window = response[start : series.stop(k)]
+        peak_index = int(np.argmax(window))
+        peak = float(window[peak_index])
+        end = float(response[series.plateau_end(k)])
+        peaks.append(peak)
+        peak_times.append(float((peak_index + 1) * dt))
+        plateau_ends.append(end)
+        shares.append(abs(end) / peak if peak > 0.0 else None)
+        continuous.append(float(gain * rates[k] * tau * -math.expm1(-durations[k] / tau)))
+    increasing = all(b > a for a, b in zip(peaks, peaks[1:], strict=False))
+    adapted = all(s is not None and s < config.max_plateau_share for s in shares)
+    finite_shares = [s for s in shares if s is not None]
+    errors = [
+        abs(p - c) / c
+        for p, c in zip(peaks, continuous, strict=True)
+        if not config.rectify or c <= config.range_mv
+    ]
+    first_rest = response[: series.rest_steps]
+    bias_start = float(first_rest[0])
+    bias_end = float(first_rest[-1])
+    metrics: dict[str, Any] = {
+        "experiment": STRAIN_FILTER_ID,
+        "seed": seed,
+        "passed": bool(increasing and adapted),
+        "peaks_strictly_increasing": bool(increasing),
+        "plateau_adapted": bool(adapted),
+        "max_plateau_residual_share": max(finite_shares) if len(finite_shares) == len(shares)
+        else None,
+        "max_plateau_share_allowed": config.max_plateau_share,
+        "peak_min_mv": min(peaks),
+        "peak_max_mv": max(peaks),
+        "peak_vs_continuous_max_relative_error": max(errors) if errors else None,
+        "bias_residual_share": abs(bias_end) / abs(bias_start) if bias_start != 0.0 else None,
+        "n_trapezoids": int(series.onset.size),
+        "trapezoids": {
+            "loading_rate_per_s": rates.tolist(),
+            "ramp_duration_s": durations.tolist(),
+            "peak_response_mv": peaks,
+            "peak_time_after_onset_s": peak_times,
+            "plateau_end_response_mv": plateau_ends,
+            "plateau_residual_share": shares,
+            "continuous_peak_mv": continuous,
+        },
+        "bias": {
+            "load_bias": config.load_bias,
+            "response_at_switch_on_mv": bias_start,
+            "response_before_first_ramp_mv": bias_end,
+        },
+        "parameters": {
+            "dt_s": dt,
+            "tau_s": tau,
+            "method": config.method.value,
+            "update_fraction": float(params.update_fraction(dt)[0]),
+            "gain_mv": gain,
+            "rectify": config.rectify,
+            "range_mv": config.range_mv,
+            "load_height": config.load_height,
+            "plateau_s": series.plateau_steps * dt,
+            "rest_s": series.rest_steps * dt,
+        },
+        "n_samples": int(series.load.size),
+        "duration_s": float(series.time_s[-1]),
+    }
+    return StrainFilterResult(metrics=metrics, series=series, response_mv=response)
+
+
+def write_strain_plots(result: StrainFilterResult, out_dir: Path) -> list[str]:
+    """Loads and responses over time, and peak response against loading rate.
+
+    Args:
+        result: From :func:`compute_strain_filter`.
+        out_dir: Folder to write the PNGs to.
+
+    Returns:
+        The file names written.
+    """
+    from matplotlib.figure import Figure
+
+    series, trapezoids = result.series, result.metrics["trapezoids"]
+    figure = Figure(figsize=(11, 5.5), layout="constrained")
+    top, bottom = figure.subplots(2, 1, sharex=True)
+    top.plot(series.time_s, series.load, color="black")
+    top.set_ylabel("load (load units)")
+    top.set_title("(a) trapezoidal loads of increasing loading rate")
+    bottom.plot(series.time_s, result.response_mv, color="tab:green")
+    for k in range(series.onset.size):
+        bottom.plot(series.time_s[series.plateau_end(k)], result.response_mv[series.plateau_end(k)],
+                    "kx", markersize=5)
+    bottom.set_xlabel("time (s)")
+    bottom.set_ylabel("afferent response (mV)")
+    bottom.set_title("(b) campaniform-sensilla filter (x: end of plateau)")
+    figure.savefig(out_dir / "strain_responses.png", dpi=120)
+
+    figure = Figure(figsize=(6, 4.5), layout="constrained")
+    ax = figure.subplots()
+    rates = np.array(trapezoids["loading_rate_per_s"])
+    ax.plot(rates, trapezoids["peak_response_mv"], "o-", label="filter (eq. 6)")
+    ax.plot(rates, trapezoids["continuous_peak_mv"], "k--", linewidth=0.8,
+            label="continuous high-pass")
+    ax.set_xscale("log")
+    ax.set_xticks(rates, [f"{rate:g}" for rate in rates])
+    ax.minorticks_off()
+    ax.set_xlabel("loading rate (load units / s)")
+    ax.set_ylabel("peak response (mV)")
+    verdict = "increasing" if result.metrics["peaks_strictly_increasing"] else "NOT increasing"
+    ax.set_title(f"(c) peak response vs loading rate ({verdict})")
+    ax.legend(fontsize=8)
+    figure.savefig(out_dir / "peak_vs_loading_rate.png", dpi=120)
+    return ["strain_responses.png", "peak_vs_loading_rate.png"]
+
+
+def run_strain_filter(config: SnsStrainFilterConfig, options: RunOptions) -> dict[str, Any]:
+    """Run ``sns-strain-filter-v1`` and write its outputs to ``options.out_dir``.
+
+    Args:
+        config: The config.
+        options: Output folder and seed (the seed draws nothing; video and progress do not
+            apply).
+
+    Returns:
+        The metrics (also written to ``metrics.json``).
+
+    Raises:
+        ConfigError: On a bad config or seed, before anything is written.
+    """
+    result = compute_strain_filter(config, options.seed)  # every check happens here
+    out_dir = Path(options.out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _write_json(out_dir / "config.json", {"config": to_jsonable(config), "seed": options.seed})
+    np.savez_compressed(
+        out_dir / "traces.npz",
+        time_s=result.series.time_s,
+        load=result.series.load,
+        response_mv=result.response_mv,
+        onset=result.series.onset,
+        ramp_steps=result.series.ramp_steps,
+    )
+    write_strain_plots(result, out_dir)
+    _write_json(out_dir / "metrics.json", result.metrics)
+    return result.metrics
+
+
+# --------------------------------------------------------------------------------------------
+# sns-proprioception-v1
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SnsProprioceptionConfig:
+    """Config of ``sns-proprioception-v1`` (paper figures 6 and 12).
+
+    Attributes:
+        dt_s: Sampling step, s, > 0.
+        neutral_angle_rad: Neutral (spring equilibrium) angle of the joint, rad.
+        amplitude_rad: Excursion past neutral, each way, rad, > 0.
+        speeds_rad_s: Ramp speeds, rad/s, run in this order; strictly increasing in the
+            speeds actually sampled (every ramp at least one step).
+        hold_s: Hold before each ramp (and at the end), s, at least one step.
+        angle_gain_mv_per_rad: ``k_angle`` of the angle populations, mV/rad, > 0.
+        speed_gain_mv_per_rad_s: ``k_speed`` of the speed populations, mV/(rad/s), > 0.
+        range_mv: Network range ``R``, mV, > 0.
+        tolerance_mv: Largest response allowed from a population whose quantity is absent,
+            mV, >= 0 (and below the smallest response expected when it is present).
+    """
+
+    dt_s: float = 0.005
+    neutral_angle_rad: float = 0.25
+    amplitude_rad: float = 0.4
+    speeds_rad_s: tuple[float, ...] = (0.4, 1.6)
+    hold_s: float = 0.5
+    angle_gain_mv_per_rad: float = 40.0
+    speed_gain_mv_per_rad_s: float = 10.0
+    range_mv: float = DEFAULT_RANGE_MV
+    tolerance_mv: float = 1e-9
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self) -> None:
+        """Check every field (called on construction and again by the run).
+
+        Raises:
+            ConfigError: Naming the first bad field, its value and what was expected.
+        """
+        dt = _positive("dt_s", self.dt_s, "s")
+        _finite("neutral_angle_rad", self.neutral_angle_rad)
+        amplitude = _positive("amplitude_rad", self.amplitude_rad, "rad")
+        speeds = _positive_tuple("speeds_rad_s", self.speeds_rad_s, "rad/s")
+        steps = [_steps(amplitude / speed, dt) for speed in speeds]
+        if min(steps) < 1:
+            raise ConfigError(
+                f"speeds_rad_s = {self.speeds_rad_s!r}: expected every ramp of amplitude_rad = "
+                f"{self.amplitude_rad!r} to last at least one step of dt_s = {self.dt_s!r} s"
+            )
+        if any(later >= earlier for earlier, later in zip(steps, steps[1:], strict=False)):
+            raise ConfigError(
+                f"speeds_rad_s = {self.speeds_rad_s!r}: expected strictly increasing speeds "
+                f"(in whole ramp steps of dt_s), got ramps of {steps} steps"
+            )
+        hold = _positive("hold_s", self.hold_s, "s")
+        if _steps(hold, dt) < 1:
+            raise ConfigError(
+                f"hold_s = {self.hold_s!r}: expected at least one step of dt_s = {self.dt_s!r} s"
+            )
+        _positive("angle_gain_mv_per_rad", self.angle_gain_mv_per_rad, "mV/rad")
+        _positive("speed_gain_mv_per_rad_s", self.speed_gain_mv_per_rad_s, "mV/(rad/s)")
+        _positive("range_mv", self.range_mv, "mV")
+        tolerance = _at_least("tolerance_mv", self.tolerance_mv, 0.0, "mV")
+        smallest = min(
+            self.angle_gain_mv_per_rad * amplitude / max(steps),
+            self.speed_gain_mv_per_rad_s * amplitude / (max(steps) * dt),
+            self.range_mv,
+        )
+        if tolerance >= smallest:
+            raise ConfigError(
+                f"tolerance_mv = {self.tolerance_mv!r}: expected below the smallest response "
+                f"of a present quantity, {smallest!r} mV"
+            )
+        total = _steps(hold, dt) * (4 * len(steps) + 1) + 4 * sum(steps)
+        if total > _MAX_SAMPLES:
+            raise ConfigError(
+                f"dt_s = {self.dt_s!r}: the run would take {total} samples, expected at most "
+                f"{_MAX_SAMPLES} (a larger dt_s or shorter durations)"
+            )
+
+    def encoder_params(self) -> ProprioceptionParams:
+        """The four-population encoder this config describes (one joint).
+
+        Raises:
+            ConfigError: On a value the encoder refuses.
+        """
+        try:
+            return ProprioceptionParams(
+                n_joints=1,
+                neutral_angle_rad=self.neutral_angle_rad,
+                angle_gain_mv_per_rad=self.angle_gain_mv_per_rad,
+                speed_gain_mv_per_rad_s=self.speed_gain_mv_per_rad_s,
+                range_mv=self.range_mv,
+            )
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
+
+
+def joint_protocol(config: SnsProprioceptionConfig) -> dict[str, np.ndarray]:
+    """The ramp-and-hold joint motion of ``sns-proprioception-v1``.
+
+    Per speed: hold at neutral, extend by the amplitude, hold, return to neutral, hold, flex
+    by the amplitude, hold, return; a final hold at neutral. A ramp of ``n`` steps moves as
+    ``A j / n``, ``j = 1 .. n``, at the sampled speed ``A / (n dt)``.
+
+    Args:
+        config: A valid config.
+
+    Returns:
+        Dict of (K,) arrays: ``time_s``, ``excursion_rad`` (angle minus neutral, exact),
+        ``angle_rad``, ``velocity_rad_s``, ``speed_index`` (which speed each sample belongs
+        to).
+    """
+    dt, amplitude = config.dt_s, config.amplitude_rad
+    hold = _steps(config.hold_s, dt)
+    excursion, velocity, speed_index = [], [], []
+
+    def add(values: np.ndarray, omega: float, index: int) -> None:
+        excursion.append(values)
+        velocity.append(np.full(values.size, omega))
+        speed_index.append(np.full(values.size, index))
+
+    for index, speed in enumerate(config.speeds_rad_s):
+        n = _steps(amplitude / speed, dt)
+        fraction = np.arange(1, n + 1) / n
+        omega = amplitude / (n * dt)
+        for sign in (1.0, -1.0):  # extension, then flexion
+            add(np.zeros(hold), 0.0, index)
+            add(sign * amplitude * fraction, sign * omega, index)
+            add(np.full(hold, sign * amplitude), 0.0, index)
+            add(sign * amplitude * (1.0 - fraction), -sign * omega, index)
+    add(np.zeros(hold), 0.0, len(config.speeds_rad_s) - 1)
+    excursion_rad = np.concatenate(excursion)
+    return {
+        "time_s": np.arange(1, excursion_rad.size + 1) * dt,
+        "excursion_rad": excursion_rad,
+        "angle_rad": config.neutral_angle_rad + excursion_rad,
+        "velocity_rad_s": np.concatenate(velocity),
+        "speed_index": np.concatenate(speed_index),
+    }
+
+
+def selectivity(
+    populations_mv: np.ndarray, present: np.ndarray, tolerance_mv: float
+) -> dict[str, dict[str, Any]]:
+    """Whether each population responds exactly when its own quantity is present.
+
+    Args:
+        populations_mv: (K, 4) activities, indexed by :class:`Proprioceptor`.
+        present: (K, 4) bool, True where that population's quantity is present.
+        tolerance_mv: Largest response allowed where it is absent; a present quantity must
+            give more.
+
+    Returns:
+        Per population name: ``peak_present_mv``, ``min_present_mv``, ``max_absent_mv``
+        (None where there is no such sample), sample counts and ``selective`` (responds at
+        every present sample above the tolerance, at most the tolerance everywhere else).
+    """
+    report: dict[str, dict[str, Any]] = {}
+    for population, name in _POPULATION_NAMES.items():
+        trace, mask = populations_mv[:, population], present[:, population]
+        on, off = trace[mask], trace[~mask]
+        peak = float(on.max()) if on.size else None
+        low = float(on.min()) if on.size else None
+        crosstalk = float(np.abs(off).max()) if off.size else None
+        report[name] = {
+            "peak_present_mv": peak,
+            "min_present_mv": low,
+            "max_absent_mv": crosstalk,
+            "present_samples": int(on.size),
+            "absent_samples": int(off.size),
+            "selective": bool(
+                on.size > 0
+                and low is not None
+                and low > tolerance_mv
+                and (crosstalk is None or crosstalk <= tolerance_mv)
+            ),
+        }
+    return report
+
+
+@dataclass(frozen=True, eq=False)
+class ProprioceptionResult:
+    """What :func:`compute_proprioception` produced.
+
+    Attributes:
+        metrics: JSON-ready metrics (``metrics.json``).
+        protocol: The joint motion (:func:`joint_protocol`).
+        populations_mv: (K, 4) activities, indexed by :class:`Proprioceptor`.
+        present: (K, 4) bool, where each population's quantity is present.
+    """
+
+    metrics: dict[str, Any]
+    protocol: dict[str, np.ndarray]
+    populations_mv: np.ndarray
+    present: np.ndarray
+
+
+def compute_proprioception(config: SnsProprioceptionConfig, seed: int = 0) -> ProprioceptionResult:
+    """Encode the joint motion and check each population's selectivity (writes nothing).
+
+    Args:
+        config: The config (validated again here).
+        seed: Recorded only.
+
+    Returns:
+        The result.
+
+    Raises:
+        ConfigError: On a bad config or seed.
+    """
+    if not isinstance(config, SnsProprioceptionConfig):
+        raise ConfigError(
+            f"config: expected an SnsProprioceptionConfig, got {type(config).__name__}"
+        )
+    config.validate()
+    seed = _check_seed(seed)
+    params = config.encoder_params()
+    protocol = joint_protocol(config)
+    angle, velocity = protocol["angle_rad"], protocol["velocity_rad_s"]
+    populations = encode_proprioception(params, angle[:, None], velocity[:, None])[:, 0, :]
+
+    excursion = protocol["excursion_rad"]
+    present = np.empty(populations.shape, dtype=bool)
+    present[:, Proprioceptor.EXTENSION_ANGLE] = excursion > 0.0
+    present[:, Proprioceptor.FLEXION_ANGLE] = excursion < 0.0
+    present[:, Proprioceptor.EXTENSION_SPEED] = velocity > 0.0
+    present[:, Proprioceptor.FLEXION_SPEED] = velocity < 0.0
+    report = selectivity(populations, present, config.tolerance_mv)
+    selective = all(entry["selective"] for entry in report.values())
+
+    range_mv, k_angle = config.range_mv, config.angle_gain_mv_per_rad
+    k_speed = config.speed_gain_mv_per_rad_s
+    per_speed = []
+    for index, _ in enumerate(config.speeds_rad_s):
+        rows = protocol["speed_index"] == index
+        speed = float(np.abs(velocity[rows]).max())
+        per_speed.append(
+            {
+                "speed_rad_s": speed,
+                "ramp_duration_s": config.amplitude_rad / speed,
+                "peak_mv": {
+                    name: float(populations[rows, population].max())
+                    for population, name in _POPULATION_NAMES.items()
+                },
+                "expected_angle_peak_mv": min(k_angle * config.amplitude_rad, range_mv),
+                "expected_speed_peak_mv": min(k_speed * speed, range_mv),
+            }
+        )
+    speed_names = ("extension_speed", "flexion_speed")
+    speed_increasing = all(
+        later["peak_mv"][name] > earlier["peak_mv"][name]
+        for name in speed_names
+        for earlier, later in zip(per_speed, per_speed[1:], strict=False)
+    )
+    expected_error = max(
+        max(
+            abs(entry["peak_mv"][name] - entry["expected_angle_peak_mv"])
+            for name in ("extension_angle", "flexion_angle")
+        )
+        for entry in per_speed
+    )
+    expected_error = max(
+        expected_error,
+        max(
+            abs(entry["peak_mv"][name] - entry["expected_speed_peak_mv"])
+            for name in speed_names
+            for entry in per_speed
+        ),
+    )
+    consistency = float(np.abs(np.diff(angle) / config.dt_s - velocity[1:]).max())
+    crosstalk = [entry["max_absent_mv"] for entry in report.values()]
+    metrics: dict[str, Any] = {
+        "experiment": PROPRIOCEPTION_ID,
+        "seed": seed,
+        "passed": bool(selective),
+        "selective": bool(selective),
+        "max_crosstalk_mv": max(c for c in crosstalk if c is not None),
+        "tolerance_mv": config.tolerance_mv,
+        "speed_peaks_increase_with_speed": bool(speed_increasing),
+        "peak_vs_expected_max_error_mv": float(expected_error),
+        "velocity_vs_angle_difference_max_rad_s": consistency,
+        "populations": report,
+        "per_speed": per_speed,
+        "parameters": {
+            "dt_s": config.dt_s,
+            "neutral_angle_rad": config.neutral_angle_rad,
+            "amplitude_rad": config.amplitude_rad,
+            "hold_s": _steps(config.hold_s, config.dt_s) * config.dt_s,
+            "angle_gain_mv_per_rad": k_angle,
+            "speed_gain_mv_per_rad_s": k_speed,
+            "range_mv": range_mv,
+            "angle_saturation_rad": range_mv / k_angle,
+            "speed_saturation_rad_s": range_mv / k_speed,
+        },
+        "n_samples": int(angle.size),
+        "duration_s": float(protocol["time_s"][-1]),
+    }
+    return ProprioceptionResult(
+        metrics=metrics, protocol=protocol, populations_mv=populations, present=present
+    )
+
+
+def write_proprioception_plot(
+    result: ProprioceptionResult, config: SnsProprioceptionConfig, out_dir: Path
+) -> list[str]:
+    """Joint angle, velocity and the four population traces.
+
+    Args:
+        result: From :func:`compute_proprioception`.
+        config: Its config (for the neutral angle).
+        out_dir: Folder to write the PNG to.
+
+    Returns:
+        The file names written.
+    """
+    from matplotlib.figure import Figure
+
+    time_s, protocol = result.protocol["time_s"], result.protocol
+    figure = Figure(figsize=(11, 8), layout="constrained")
+    axes = figure.subplots(4, 1, sharex=True)
+    axes[0].plot(time_s, protocol["angle_rad"], color="black")
+    axes[0].axhline(config.neutral_angle_rad, color="0.6", linestyle="--", linewidth=0.8,
+                    label="neutral")
+    axes[0].set_ylabel("joint angle (rad)")
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[1].plot(time_s, protocol["velocity_rad_s"], color="black")
+    axes[1].axhline(0.0, color="0.6", linestyle="--", linewidth=0.8)
+    axes[1].set_ylabel("velocity (rad/s)")
+    for ax, group in ((axes[2], (Proprioceptor.EXTENSION_ANGLE, Proprioceptor.FLEXION_ANGLE)),
+                      (axes[3], (Proprioceptor.EXTENSION_SPEED, Proprioceptor.FLEXION_SPEED))):
+        for population in group:
+            ax.plot(time_s, result.populations_mv[:, population],
+                    color=_POPULATION_COLOURS[population],
+                    label=_POPULATION_NAMES[population].replace("_", " "))
+        ax.set_ylim(-0.05 * config.range_mv, 1.05 * config.range_mv)
+        ax.set_ylabel("activity (mV)")
+        ax.legend(fontsize=8, loc="upper right")
+    axes[3].set_xlabel("time (s)")
+    verdict = "selective" if result.metrics["selective"] else "NOT selective"
+    axes[0].set_title(f"four proprioceptive populations ({verdict}; max cross-talk "
+                      f"{result.metrics['max_crosstalk_mv']:.3g} mV)")
+    figure.savefig(out_dir / "proprioception.png", dpi=120)
+    return ["proprioception.png"]
+
+
+def run_proprioception(config: SnsProprioceptionConfig, options: RunOptions) -> dict[str, Any]:
+    """Run ``sns-proprioception-v1`` and write its outputs to ``options.out_dir``.
+
+    Args:
+        config: The config.
+        options: Output folder and seed (the seed draws nothing; video and progress do not
+            apply).
+
+    Returns:
+        The metrics (also written to ``metrics.json``).
+
+    Raises:
+        ConfigError: On a bad config or seed, before anything is written.
+    """
+    result = compute_proprioception(config, options.seed)  # every check happens here
+    out_dir = Path(options.out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _write_json(out_dir / "config.json", {"config": to_jsonable(config), "seed": options.seed})
+    np.savez_compressed(
+        out_dir / "traces.npz",
+        time_s=result.protocol["time_s"],
+        angle_rad=result.protocol["angle_rad"],
+        velocity_rad_s=result.protocol["velocity_rad_s"],
+        populations_mv=result.populations_mv,
+        present=result.present,
+        population_names=np.array(list(_POPULATION_NAMES.values())),
+    )
+    write_proprioception_plot(result, config, out_dir)
+    _write_json(out_dir / "metrics.json", result.metrics)
+    return result.metrics
