@@ -1,6 +1,13 @@
 """The built-in experiments (imported by :func:`locomotor.experiments.registry.experiments`)."""
 
-from locomotor.experiments import hexapod_cpg, mb_readout, sns_signals, walknet, walknet_compare
+from locomotor.experiments import (
+    hexapod_cpg,
+    mb_readout,
+    sns_joint,
+    sns_signals,
+    walknet,
+    walknet_compare,
+)
 from locomotor.experiments.registry import Experiment, register
 
 register(
@@ -62,5 +69,14 @@ register(
         "extension/flexion at two speeds; each population responds only to its own quantity",
         default_config=sns_signals.SnsProprioceptionConfig(),
         run=sns_signals.run_proprioception,
+    )
+)
+register(
+    Experiment(
+        id="sns-joint-response-v1",
+        description="Drosophibot FTi joint (servo + parallel spring) driven by its MN pair: "
+        "brief, sparse and tonic flex commands (paper fig. 5)",
+        default_config=sns_joint.SnsJointConfig(),
+        run=sns_joint.run,
     )
 )

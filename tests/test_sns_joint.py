@@ -1,0 +1,170 @@
+"""Experiment sns-joint-response-v1: the Drosophibot FTi joint's response (paper fig. 5)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from locomotor.experiments import sns_joint as sj
+from locomotor.experiments.config import ConfigError, apply_overrides
+from locomotor.experiments.registry import RunOptions
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory):
+    """One run at the defaults: metrics, traces and the output folder."""
+    out = tmp_path_factory.mktemp("sns") / "run"
+    metrics = sj.run(sj.SnsJointConfig(), RunOptions(out_dir=out, seed=0))
+    traces = np.load(out / "traces.npz")
+    return out, metrics, {key: traces[key] for key in traces.files}
+
+
+def flexion(traces, protocol):
+    return -traces[f"{protocol}_angle_rad"]
+
+
+def test_outputs_are_written(default_run):
+    out, metrics, _ = default_run
+    for name in (
+        "config.json",
+        "metrics.json",
+        "traces.npz",
+        "joint_response.png",
+        "joint_response_commands.png",
+    ):
+        assert (out / name).is_file(), name
+    assert json.loads((out / "metrics.json").read_text())["passed"] is True
+    assert metrics["passed"] and metrics["experiment"] == "sns-joint-response-v1"
+    assert metrics["joint"]["body"] == "drosophibot"
+    assert metrics["joint"]["servo_kp_n_m_per_rad"] == 34.2
+
+
+def test_brief_command_rapid_flexion_then_slow_return_within_5_percent(default_run):
+    _, metrics, traces = default_run
+    brief = metrics["protocols"]["brief"]
+    x = flexion(traces, "brief")
+    t = traces["brief_time_s"]
+    first, end = traces["brief_windows"][0]
+    assert (end - first) * 0.005 == pytest.approx(0.075)
+    assert np.all(np.abs(x[: first - 1]) < 1e-12)  # at rest before the command
+    peak = x.max()
+    assert peak > np.radians(1.0)  # a visible kick ...
+    assert peak < 0.1 * brief["peak_commanded_flexion_rad"]  # ... much smaller than commanded
+    peak_at = int(np.argmax(x))
+    assert t[peak_at] - t[first] < 0.6  # rapid flexion
+    # Slow, monotone, passive return to within 5% of rest (measured from the peak).
+    assert np.all(np.diff(x[peak_at:]) <= 0.0)
+    within = np.flatnonzero(x > 0.05 * peak)[-1] + 1
+    assert within < x.size
+    assert t[within] - t[peak_at] > 10 * (t[peak_at] - t[first])
+    assert abs(x[-1]) <= 0.05 * peak
+    assert brief["returned"] and brief["return_time_s"] == pytest.approx(t[within] - end * 0.005)
+    assert brief["peak_flexion_rad"] == peak
+    assert metrics["brief_passed"]
+
+
+def test_sparse_commands_accumulate_flexion_then_return(default_run):
+    _, metrics, traces = default_run
+    sparse = metrics["protocols"]["sparse"]
+    x = flexion(traces, "sparse")
+    windows = traces["sparse_windows"]
+    assert len(windows) == 4
+    bounds = [int(w[0]) for w in windows] + [x.size]
+    peaks = [x[a:b].max() for a, b in zip(bounds, bounds[1:], strict=False)]
+    assert np.all(np.diff(peaks) > 0.0)  # each pulse flexes the joint further
+    assert peaks[-1] > 3.0 * peaks[0]
+    assert sparse["flexion_peak_after_each_pulse_rad"] == pytest.approx(peaks)
+    assert sparse["accumulates"]
+    # Pulses come sooner than the joint returns, and it returns after the last one.
+    assert metrics["sparse_interval_shorter_than_brief_return"]
+    assert sparse["returned"] and abs(x[-1]) <= 0.05 * max(peaks)
+    assert metrics["sparse_accumulates"]
+
+
+def test_tonic_command_flexes_smoothly_then_returns_after_release(default_run):
+    _, metrics, traces = default_run
+    tonic = metrics["protocols"]["tonic"]
+    x = flexion(traces, "tonic")
+    first, end = (int(v) for v in traces["tonic_windows"][0])
+    during = x[first:end]
+    assert np.all(np.diff(during) >= 0.0)  # never turns back during the command
+    assert tonic["direction_reversals_during_command"] == 0 and tonic["smooth"]
+    assert x[end - 1] > np.radians(60.0)  # a large flexion towards the commanded limit
+    after = x[end:]
+    peak_at = int(np.argmax(after))
+    assert np.all(np.diff(after[peak_at:]) <= 0.0)  # monotone return after release
+    assert abs(x[-1]) <= 0.05 * x.max()
+    assert tonic["returned"] and metrics["tonic_smooth_and_returns"]
+
+
+def test_mn_pair_goes_through_the_decoder(default_run):
+    _, metrics, traces = default_run
+    # A flexor MN at R commands the flexion limit (n * theta_ROM = 3 rad > 80 deg) ...
+    assert traces["tonic_commanded_rad"].min() == pytest.approx(-np.radians(80.0))
+    # ... and the servo goal moves at most theta_dot_max per second while engaged.
+    goal = traces["tonic_goal_rad"]
+    first, end = (int(v) for v in traces["tonic_windows"][0])
+    speed = np.abs(np.diff(goal[first:end])) / 0.005
+    assert speed.max() <= metrics["decoder"]["max_speed_rad_s"] * (1 + 1e-9)
+    assert np.all(traces["tonic_engagement"][end:] == 0.0)
+
+
+def test_without_the_spring_the_joint_does_not_return(tmp_path):
+    config = sj.SnsJointConfig(spring_k=0.0, settle_s=5.0)
+    metrics = sj.run(config, RunOptions(out_dir=tmp_path / "no_spring"))
+    brief = metrics["protocols"]["brief"]
+    assert brief["peak_flexion_rad"] > 0.0
+    assert not brief["returned"] and brief["return_time_s"] is None
+    assert brief["final_flexion_fraction_of_peak"] > 0.9  # the passive return is the spring's
+    assert not metrics["passed"]
+
+
+@pytest.mark.parametrize(
+    ("overrides", "field"),
+    [
+        (["command_mv=25"], "command_mv"),
+        (["command_mv=0"], "command_mv"),
+        (["sparse_interval_s=0.05"], "sparse_interval_s"),
+        (["sparse_pulses=1"], "sparse_pulses"),
+        (["brief_pulse_s=0.001"], "brief_pulse_s"),
+        (["control_dt_s=0.0025"], "control_dt_s"),
+        (["return_tolerance=1.5"], "return_tolerance"),
+        (["spring_k=-1"], "spring_k"),
+        (["speed_ratio=0.5"], "speed_ratio"),
+        (["range_of_motion_rad=0"], "range_of_motion_rad"),
+        (["leg=tail"], "leg"),
+    ],
+)
+def test_bad_overrides_are_refused_with_the_key(overrides, field):
+    with pytest.raises(ConfigError, match=field):
+        apply_overrides(sj.SnsJointConfig(), overrides, sj.EXPERIMENT_ID)
+
+
+def test_nothing_is_written_for_a_bad_config_or_seed(tmp_path):
+    with pytest.raises(ConfigError, match="sparse_interval_s"):
+        sj.SnsJointConfig(sparse_interval_s=0.05)
+    config = sj.SnsJointConfig()
+    object.__setattr__(config, "settle_s", -1.0)  # changed after construction
+    out = tmp_path / "never"
+    with pytest.raises(ConfigError, match="settle_s"):
+        sj.run(config, RunOptions(out_dir=out))
+    with pytest.raises(ConfigError, match="seed"):
+        sj.run(sj.SnsJointConfig(), RunOptions(out_dir=out, seed=-1))
+    assert not out.exists()
+
+
+def test_same_config_same_result_bit_for_bit(default_run, tmp_path):
+    out, metrics, traces = default_run
+    again = sj.run(sj.SnsJointConfig(), RunOptions(out_dir=tmp_path / "again", seed=0))
+    second = np.load(tmp_path / "again" / "traces.npz")
+    assert sorted(second.files) == sorted(traces)
+    for key in traces:
+        assert np.array_equal(second[key], traces[key]), key
+
+    def without_clock(m):
+        return {k: v for k, v in m.items() if k != "wall_seconds"}
+
+    assert without_clock(again) == without_clock(metrics)
+    assert (tmp_path / "again" / "config.json").read_text() == (out / "config.json").read_text()
