@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -15,6 +15,15 @@ def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
     if index < 0:
         raise ValueError(f"the model has no {kind.name[5:].lower()} named {name!r}")
     return index
+
+
+def _tarsus_qpos(model: mujoco.MjModel, leg_names: tuple[str, ...]) -> np.ndarray:
+    """The qpos addresses of the ``{leg}_TiTar`` joints, or empty when a leg lacks one."""
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{leg}_TiTar")
+           for leg in leg_names]
+    if min(ids) < 0:
+        return np.zeros(0, dtype=np.intp)
+    return np.array([model.jnt_qposadr[j] for j in ids], dtype=np.intp)
 
 
 @dataclass(frozen=True)
@@ -35,6 +44,8 @@ class LeggedIndex:
         root_body: Body id of the root.
         ctrl_low: Lower control limit per actuated joint, rad.
         ctrl_high: Upper control limit per actuated joint, rad.
+        tarsus_qpos: qpos address of each leg's passive tibia-tarsus joint (empty for a
+            body without one).
     """
 
     joint_names: tuple[str, ...]
@@ -50,6 +61,7 @@ class LeggedIndex:
     root_body: int
     ctrl_low: np.ndarray
     ctrl_high: np.ndarray
+    tarsus_qpos: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
 
     @classmethod
     def resolve(
@@ -83,4 +95,5 @@ class LeggedIndex:
             root_body=_id(model, obj.mjOBJ_BODY, root),
             ctrl_low=model.actuator_ctrlrange[actuator, 0].copy(),
             ctrl_high=model.actuator_ctrlrange[actuator, 1].copy(),
+            tarsus_qpos=_tarsus_qpos(model, leg_names),
         )

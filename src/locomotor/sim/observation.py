@@ -29,6 +29,8 @@ class Observation:
             it, m (capped at ``CLEARANCE_CUTOFF`` body-free metres; 0 when pressed in).
         body_pos: Root position, m (world frame).
         body_quat: Root orientation quaternion (w, x, y, z).
+        tarsus_angle: Deflection of each leg's passive tibia-tarsus joint from rest, rad
+            (0 for a body without one): what a leg's strain sensors see of its load.
     """
 
     n_joints: int
@@ -41,6 +43,7 @@ class Observation:
     foot_clearance: np.ndarray = field(init=False)
     body_pos: np.ndarray = field(init=False)
     body_quat: np.ndarray = field(init=False)
+    tarsus_angle: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
         self.joint_pos = np.zeros(self.n_joints)
@@ -50,6 +53,7 @@ class Observation:
         self.foot_clearance = np.zeros(self.n_legs)
         self.body_pos = np.zeros(3)
         self.body_quat = np.array([1.0, 0.0, 0.0, 0.0])
+        self.tarsus_angle = np.zeros(self.n_legs)
 
 
 class SensorReader:
@@ -114,6 +118,8 @@ class SensorReader:
             self._clearance(data, obs)
         np.multiply(data.qpos[self._pos], self.length, out=obs.body_pos)
         obs.body_quat[:] = data.qpos[self._quat]
+        if self.index.tarsus_qpos.size:
+            np.take(data.qpos, self.index.tarsus_qpos, out=obs.tarsus_angle)
         return obs
 
     def _clearance(self, data: mujoco.MjData, obs: Observation) -> None:

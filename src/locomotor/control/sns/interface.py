@@ -1,0 +1,143 @@
+"""What the Drosophibot walker's network reads from the body and writes to it.
+
+* **Proprioception** (SPEC A6, paper fig. 6): every actuated joint feeds four populations,
+  angle past its neutral (rest) angle in extension and in flexion, and speed of extension
+  and of flexion, each rectified and scaled to the network range ``R``.
+* **Strain** (SPEC A6, paper eq. 6 and section 3.2.5): the load a leg carries deflects its
+  spring-loaded, pretensioned tarsus; the deflection times the tarsus spring is the load
+  ``u`` (N m), and the campaniform filter turns it into the afferent response ``y``
+  (adapting: rate-sensitive, blind to a constant load).
+* **Motor output** (SPEC A7, paper eqs. 4-5): each joint's motor-neuron pair commands an
+  angle and a maximum speed; the servo, an ideal speed-limited position tracker, moves the
+  body's position actuator towards the summed angle at the summed speed.
+
+Joint sign conventions of the bodies: ThC + protraction, CTr + levation, FTi + extension;
+each encoder's "extension" is the joint's positive direction.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from locomotor.bodies.hexapod import HexapodSpec
+from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
+from locomotor.neural.decoders import ServoDecoderParams, servo_state, servo_step_inplace
+from locomotor.neural.encoders import (
+    ProprioceptionParams,
+    StrainFilterParams,
+    encode_proprioception,
+    strain_response,
+    strain_state,
+    strain_step_inplace,
+)
+from locomotor.sim.observation import Observation
+
+N_LEGS, N_JOINTS = len(LEG_NAMES), len(JOINT_NAMES)
+
+
+@dataclass(frozen=True)
+class InterfaceParams:
+    """Gains of the body interface.
+
+    Attributes:
+        angle_gain_mv_per_rad: Proprioceptive mV per radian past the neutral angle.
+        speed_gain_mv_per_rad_s: Proprioceptive mV per rad/s.
+        strain_tau_s: Adaptation time constant of the campaniform filter, s.
+        strain_gain_mv_per_nm: Afferent mV per N m of load change.
+        range_of_motion_deg: Angle each joint sweeps in a step, degrees (theta_ROM).
+        min_sweep_period_s: Time to sweep it at the fastest walking speed, s (T_min).
+        speed_ratio: Fastest over slowest sweep speed (n).
+        range_mv: Network range R, mV.
+    """
+
+    angle_gain_mv_per_rad: float = 40.0
+    speed_gain_mv_per_rad_s: float = 10.0
+    strain_tau_s: float = 0.5
+    strain_gain_mv_per_nm: float = 20.0
+    range_of_motion_deg: float = 30.0
+    min_sweep_period_s: float = 0.5
+    speed_ratio: float = 4.0
+    range_mv: float = 20.0
+
+    def __post_init__(self) -> None:
+        for name in ("angle_gain_mv_per_rad", "speed_gain_mv_per_rad_s", "strain_tau_s",
+                     "strain_gain_mv_per_nm", "range_of_motion_deg", "min_sweep_period_s",
+                     "range_mv"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
+        if not (math.isfinite(self.speed_ratio) and self.speed_ratio >= 1):
+            raise ValueError(f"speed_ratio = {self.speed_ratio!r}: expected a number >= 1")
+
+
+class BodyInterface:
+    """Sensors in, servo commands out, for the 18 actuated joints and 6 tarsi.
+
+    Attributes:
+        params: Gains.
+        proprioception: (18, 4) population activities of the last read, mV.
+        load: (6,) tarsus load of the last read, N m.
+        strain: (6,) campaniform afferent response of the last read, mV.
+        servo: (18,) servo angles, rad: the position commands.
+    """
+
+    def __init__(self, spec: HexapodSpec, ctrl_low: np.ndarray, ctrl_high: np.ndarray,
+                 params: InterfaceParams | None = None) -> None:
+        """Build the encoders and the decoder for a body.
+
+        Args:
+            spec: The body (its tarsus spring converts deflection to load).
+            ctrl_low: (18,) lower servo limits, rad.
+            ctrl_high: (18,) upper servo limits, rad.
+            params: Gains; the defaults when None.
+        """
+        self.params = p = params if params is not None else InterfaceParams()
+        n = N_LEGS * N_JOINTS
+        self._proprio = ProprioceptionParams(
+            n_joints=n, angle_gain_mv_per_rad=p.angle_gain_mv_per_rad,
+            speed_gain_mv_per_rad_s=p.speed_gain_mv_per_rad_s, range_mv=p.range_mv,
+        )
+        self._strain = StrainFilterParams(
+            n_channels=N_LEGS, tau_s=p.strain_tau_s, gain_mv=p.strain_gain_mv_per_nm,
+            rectify=True, range_mv=p.range_mv,
+        )
+        self._decoder = ServoDecoderParams(
+            n_joints=n, range_of_motion_rad=math.radians(p.range_of_motion_deg),
+            min_sweep_period_s=p.min_sweep_period_s, speed_ratio=p.speed_ratio,
+            lower_limit_rad=np.asarray(ctrl_low, dtype=float),
+            upper_limit_rad=np.asarray(ctrl_high, dtype=float), range_mv=p.range_mv,
+        )
+        self._tarsus_k = spec.joints.tarsus_k
+        self._filter = strain_state(self._strain)
+        self.proprioception = np.zeros((n, 4))
+        self.load = np.zeros(N_LEGS)
+        self.strain = np.zeros(N_LEGS)
+        self.servo = servo_state(self._decoder)
+
+    def reset(self, joint_angles: np.ndarray | None = None) -> None:
+        """Servos at ``joint_angles`` (rest when None), filters unadapted at zero load."""
+        self._filter[...] = strain_state(self._strain)
+        self.servo[:] = servo_state(self._decoder, joint_angles)
+        self.proprioception[:] = 0.0
+        self.load[:] = 0.0
+        self.strain[:] = 0.0
+
+    def read(self, observation: Observation, dt: float) -> None:
+        """Encode the observation: proprioception, tarsus load and its strain response."""
+        self.proprioception[:] = encode_proprioception(
+            self._proprio, observation.joint_pos, observation.joint_vel
+        )
+        # Loading the foot bends the tarsus up (a positive angle about the pitch axis,
+        # which raises a segment's tip) against its spring; a foot cannot be pulled.
+        np.multiply(observation.tarsus_angle, self._tarsus_k, out=self.load)
+        np.maximum(self.load, 0.0, out=self.load)
+        strain_step_inplace(self._strain, self._filter, self.load, dt)
+        self.strain[:] = strain_response(self._strain, self._filter, self.load)
+
+    def command(self, motor_mv: np.ndarray, dt: float) -> np.ndarray:
+        """Servo position commands (18,) after ``dt`` under MN voltages (18, 2) [ext, flex]."""
+        servo_step_inplace(self._decoder, self.servo, motor_mv, dt)
+        return self.servo
