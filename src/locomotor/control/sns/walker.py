@@ -1,9 +1,8 @@
 """The Drosophibot walker: leg networks of non-spiking neurons driving servos through MN pairs.
 
-Status: a first, untuned version. It walks forward without falling, the decision neurons
-keep a tripod, but the step period (about 2.7 s), the contact pattern (TCS about 0.2)
-and the joint networks (no per-joint CPG, intended AEP / PEP or swing NSIs yet) are not the
-paper's; see docs and the issue notes.
+Status: the leg level of the paper's network (decision, PEP / AEP, MN pairs, the CTr
+reflex, Cruse rules, descending commands); each joint's own CPG, intended AEP / PEP
+neurons and swing NSIs are not built yet, so the CTr and FTi follow the leg's phase.
 
 Each control step: the body interface encodes the observation (proprioception, tarsus
 load and strain); those signals, the descending commands and the Cruse rules become the
@@ -46,6 +45,7 @@ FRONT = (0, 3)
 POSTERIOR = (1, 2, -1, 4, 5, -1)
 CONTRALATERAL = (3, 4, 5, 0, 1, 2)
 TRIPOD_A = (0, 2, 4)  # L1, L3, R2 start in stance
+MIN_STROKE = 0.5  # shortest ThC stroke, share of the full one
 
 
 @dataclass(frozen=True)
@@ -72,8 +72,8 @@ class WalkerParams:
 
     translation: float = 1.0
     rotation: float = 0.0
-    thc_amplitude_deg: float = 15.0
-    thc_drive_mv: float = 16.0
+    thc_amplitude_deg: float = 6.0
+    thc_drive_mv: float = 20.0
     fti_amplitude_deg: float = 10.0
     ctr_lift_deg: float = 25.0
     ctr_stance_deg: float = -4.0
@@ -83,7 +83,9 @@ class WalkerParams:
     rule1_nA: float = 200.0
     rule2_nA_per_mv: float = 2.0
     neural_dt_ms: float = 1.0
-    interface: InterfaceParams = InterfaceParams()
+    interface: InterfaceParams = InterfaceParams(
+        range_of_motion_deg=9.0, min_sweep_period_s=0.35, speed_ratio=1.5
+    )
 
     def __post_init__(self) -> None:
         for name in ("translation", "rotation"):
@@ -143,7 +145,9 @@ class SnsWalker:
         swing = np.zeros((N_LEGS, 6))
         for leg in range(N_LEGS):
             d = self._direction[leg]
-            drive = p.thc_drive_mv * abs(d)
+            # The command sets the stroke's speed and length; a leg whose stroke the
+            # commands cancel still steps, on a short stroke.
+            drive = p.thc_drive_mv * max(abs(d), MIN_STROKE)
             # ThC: the half that moves it the stance way in stance, the other way in swing.
             stance[leg, 0 if d > 0 else 1] = drive
             swing[leg, 1 if d > 0 else 0] = drive
@@ -160,7 +164,9 @@ class SnsWalker:
         self.network = net.build_network(net.LegDesign(stance, swing))
         self.state = sns.initial_state(self.network)
         self._bias = np.zeros(net.N_LEGS * net.N_PER_LEG)
-        self._reflex = reflex.k_fti * p.reflex_gain
+        # The FTi proprioceptors code angle at angle_gain mV/rad; the CTr pair needs
+        # mv_per_rad of voltage difference per commanded radian.
+        self._reflex = reflex.k_fti * p.reflex_gain * mv_per_rad / p.interface.angle_gain_mv_per_rad
         self._threshold = p.interface.angle_gain_mv_per_rad * math.radians(p.thc_amplitude_deg)
         self._signals = np.zeros(3 * N_LEGS)
         self.command = self.interface.servo
@@ -195,7 +201,8 @@ class SnsWalker:
             extension, flexion = Proprioceptor.EXTENSION_ANGLE, Proprioceptor.FLEXION_ANGLE
             stance_end = thc[extension if d > 0 else flexion]
             swing_end = thc[flexion if d > 0 else extension]
-            threshold = self._threshold * abs(d)
+            # A leg whose stroke the commands cancel still steps, on a short stroke.
+            threshold = self._threshold * max(abs(d), MIN_STROKE)
             pep = p.threshold_gain * (stance_end - threshold)
             # Cruse rule 1: no swing while the posterior or contralateral leg is unloaded.
             for other in (POSTERIOR[leg], CONTRALATERAL[leg]):
