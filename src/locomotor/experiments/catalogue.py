@@ -5,6 +5,7 @@ from locomotor.experiments import (
     mb_readout,
     sns_joint,
     sns_signals,
+    sns_walk,
     walknet,
     walknet_compare,
 )
@@ -78,5 +79,14 @@ register(
         "brief, sparse and tonic flex commands (paper fig. 5)",
         default_config=sns_joint.SnsJointConfig(),
         run=sns_joint.run,
+    )
+)
+register(
+    Experiment(
+        id="sns-walk-v1",
+        description="Drosophibot walker (synthetic nervous system): walk with descending "
+        "translation / rotation commands; speed, period, TCS, per-leg FTi and load patterns",
+        default_config=sns_walk.SnsWalkConfig(),
+        run=sns_walk.run,
     )
 )

@@ -1,0 +1,241 @@
+"""Experiment ``sns-walk-v1``: the Drosophibot walker (synthetic nervous system) walking.
+
+The descending commands ``translation`` (forward +) and ``rotation`` (left +) set the
+direction; the run reports speed, heading and turning rate, the step period of the leg
+networks, the tripod coordination strength, each leg's FTi motion in swing and stance and
+when in stance its load peaks (the paper's fig. 8), and the kinematic check of the CTr
+reflex (fig. 3c).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from locomotor.analysis.gait import debounce_contacts, gait_summary, heading_series
+from locomotor.bodies.hexapod import drosophibot
+from locomotor.bodies.legs import LEG_NAMES
+from locomotor.control.sns.ctr_reflex import CtrReflex, fit_ctr_reflex
+from locomotor.control.sns.walker import SnsWalker, WalkerParams
+from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
+from locomotor.experiments.registry import RunOptions
+from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
+from locomotor.sim.model import HexapodModel, build_hexapod_model
+from locomotor.sim.rates import Rates
+from locomotor.worlds.terrain import FlatWorld
+
+
+@dataclass(frozen=True)
+class SnsWalkConfig:
+    """Config of ``sns-walk-v1``.
+
+    Attributes:
+        duration: Simulated time, s.
+        translation: Descending body-translation command in [-1, 1] (+ forward).
+        rotation: Descending body-rotation command in [-1, 1] (+ turns left).
+        warmup_s: Seconds skipped by the metrics.
+        physics_dt: Physics step, s.
+        control_dt: Control step, s.
+        record_dt: Recording interval, s.
+        contact_threshold_bw: Foot force counted as contact, share of the body weight.
+    """
+
+    duration: float = 60.0
+    translation: float = 1.0
+    rotation: float = 0.0
+    warmup_s: float = 6.0
+    physics_dt: float = 1e-3
+    control_dt: float = 1e-2
+    record_dt: float = 2e-2
+    contact_threshold_bw: float = 5e-4
+
+    def __post_init__(self) -> None:
+        for name in ("duration", "physics_dt", "control_dt", "record_dt",
+                     "contact_threshold_bw"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"{name} = {value!r}: expected a finite number > 0")
+        if not (math.isfinite(self.warmup_s) and 0 <= self.warmup_s < self.duration):
+            raise ConfigError(
+                f"warmup_s = {self.warmup_s!r}: expected seconds in [0, duration = "
+                f"{self.duration!r})"
+            )
+        try:
+            self.walker_params()
+            self.rates()
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
+
+    def walker_params(self) -> WalkerParams:
+        """The walker's parameters (raises ValueError on a command out of range)."""
+        return WalkerParams(translation=self.translation, rotation=self.rotation)
+
+    def rates(self) -> Rates:
+        """The run's rates."""
+        return Rates(self.physics_dt, self.control_dt, self.record_dt)
+
+
+@dataclass
+class PreparedSnsWalk:
+    """Everything a run needs, built and checked before any file is written."""
+
+    config: SnsWalkConfig
+    hexapod: HexapodModel
+    reflex: CtrReflex
+    walker: SnsWalker
+    loop: ClosedLoop
+
+
+def prepare(config: SnsWalkConfig) -> PreparedSnsWalk:
+    """Build the body on ground wide enough for the run, fit the reflex, build the walker."""
+    spec = drosophibot()
+    size = max(5.0, 0.5 * config.duration)  # half-extent, m: no walk leaves it
+    hexapod = build_hexapod_model(spec, FlatWorld(size=size), config.physics_dt)
+    reflex = fit_ctr_reflex(hexapod)
+    walker = SnsWalker(hexapod, reflex, config.walker_params())
+    loop = hexapod_loop(hexapod, config.rates(), walker,
+                        contact_threshold_bw=config.contact_threshold_bw)
+    return PreparedSnsWalk(config, hexapod, reflex, walker, loop)
+
+
+def _stance_intervals(stance: np.ndarray) -> list[tuple[int, int]]:
+    """(start, end) sample indices of each complete stance of one leg."""
+    edges = np.diff(stance.astype(np.int8))
+    starts = np.flatnonzero(edges == 1) + 1
+    ends = np.flatnonzero(edges == -1) + 1
+    return [(s, int(ends[ends > s][0])) for s in starts if (ends > s).any()]
+
+
+def leg_patterns(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]:
+    """FTi motion in swing and stance, and the load peak's place in stance, per leg.
+
+    Phases come from the leg networks' decision neurons; the FTi change is the mean over
+    complete phases of the joint's angle at the phase's end minus at its start.
+    """
+    rec, config = result.recording, prepared.config
+    keep = rec.time >= config.warmup_s
+    stance = rec.signals[keep, :6] > 0.5
+    load = rec.signals[keep, 6:12]
+    fti = rec.joint_pos[keep][:, 2::3]
+    out: dict[str, Any] = {"fti_change_in_stance_deg": {}, "fti_change_in_swing_deg": {},
+                           "load_peak_share_of_stance": {}}
+    for leg, name in enumerate(LEG_NAMES):
+        stances = _stance_intervals(stance[:, leg])
+        swings = _stance_intervals(~stance[:, leg])
+        out["fti_change_in_stance_deg"][name] = float(np.degrees(
+            np.mean([fti[e - 1, leg] - fti[s, leg] for s, e in stances]))) if stances else None
+        out["fti_change_in_swing_deg"][name] = float(np.degrees(
+            np.mean([fti[e - 1, leg] - fti[s, leg] for s, e in swings]))) if swings else None
+        shares = [(np.argmax(load[s:e, leg])) / max(1, e - s - 1) for s, e in stances
+                  if e - s > 2]
+        out["load_peak_share_of_stance"][name] = float(np.mean(shares)) if shares else None
+    return out
+
+
+def walk_metrics(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]:
+    """Speed, heading, period, coordination, per-leg patterns and the reflex check."""
+    config, spec, rec = prepared.config, prepared.hexapod.spec, result.recording
+    summary = gait_summary(
+        rec.foot_contact, rec.body_pos, rec.body_quat, config.record_dt, spec.body_length,
+        warmup_s=config.warmup_s, min_height=0.5 * spec.standing_height, min_run_s=0.1,
+    )
+    keep = rec.time >= config.warmup_s
+    heading = heading_series(rec.body_quat[keep])
+    span = float(rec.time[keep][-1] - rec.time[keep][0])
+    stance = rec.signals[keep, :6] > 0.5
+    periods = []
+    for leg in range(6):
+        onsets = np.flatnonzero(np.diff(stance[:, leg].astype(np.int8)) == 1)
+        periods.extend(np.diff(rec.time[keep][onsets]).tolist())
+    reflex = prepared.reflex
+    metrics: dict[str, Any] = {
+        "sim_seconds": round(result.sim_seconds, 9),
+        "wall_seconds": result.wall_seconds,
+        "real_time_factor": result.real_time_factor,
+        "unstable": None if result.unstable is None else str(result.unstable),
+        "translation": config.translation,
+        "rotation": config.rotation,
+        "speed_m_per_s": summary["speed_m_s"],
+        "speed_bl_per_s": summary["speed_bl_s"],
+        "heading_drift_deg": summary["heading_drift_deg"],
+        "turn_rate_deg_per_s": float(np.degrees(heading[-1] - heading[0]) / span),
+        "step_period_s": float(np.median(periods)) if periods else None,
+        "tcs": summary["tcs"],
+        "duty_factor": dict(zip(LEG_NAMES, summary["duty_factor"], strict=True)),
+        "max_legs_in_swing": summary["max_legs_in_swing"],
+        "falls": summary["falls"],
+        "ctr_reflex_r_squared": dict(zip(LEG_NAMES, reflex.r_squared.tolist(), strict=True)),
+        "ground_penetration_without_reflex_femur": dict(
+            zip(LEG_NAMES, reflex.penetration_rest.tolist(), strict=True)),
+        "ground_penetration_with_reflex_femur": dict(
+            zip(LEG_NAMES, reflex.penetration_reflex.tolist(), strict=True)),
+        "measured_from_s": config.warmup_s,
+    }
+    metrics.update(leg_patterns(prepared, result))
+    return json_clean(metrics)
+
+
+def write_plots(prepared: PreparedSnsWalk, result: RunResult, out_dir: Path) -> list[str]:
+    """Stepping diagram, joint traces per leg, load and strain per leg, path and heading."""
+    import matplotlib.pyplot as plt
+
+    from locomotor.analysis.plots import plot_com_path, plot_stepping_diagram
+
+    rec, config = result.recording, prepared.config
+    dt = config.record_dt
+    last = slice(max(0, len(rec) - round(5 * 2.2 / dt)), None)  # about five cycles
+    contacts = debounce_contacts(rec.foot_contact, max(1, round(0.1 / dt)))
+    plot_stepping_diagram(contacts[last], dt, LEG_NAMES, title="sns walker, last 5 cycles",
+                          path=out_dir / "stepping_diagram.png")
+    plot_com_path(rec.body_pos, path=out_dir / "com_path.png")
+    t = rec.time[last]
+    figure, axes = plt.subplots(3, 6, figsize=(16, 7), sharex=True)
+    for leg, name in enumerate(LEG_NAMES):
+        for joint, joint_name in enumerate(("ThC", "CTr", "FTi")):
+            ax = axes[joint, leg]
+            ax.plot(t, np.degrees(rec.joint_pos[last, 3 * leg + joint]), lw=1)
+            ax.set_title(f"{name} {joint_name}", fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    figure.tight_layout()
+    figure.savefig(out_dir / "joint_traces.png", dpi=90)
+    plt.close(figure)
+    figure, axes = plt.subplots(6, 1, figsize=(10, 10), sharex=True)
+    for leg, name in enumerate(LEG_NAMES):
+        ax = axes[leg]
+        ax.plot(t, rec.signals[last, 6 + leg], color="tab:blue", label="load u (N m)")
+        twin = ax.twinx()
+        twin.plot(t, rec.signals[last, 12 + leg], color="tab:red", label="strain y (mV)")
+        ax.set_ylabel(name)
+    axes[0].legend(loc="upper left", fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    figure.tight_layout()
+    figure.savefig(out_dir / "load_and_strain.png", dpi=90)
+    plt.close(figure)
+    return ["stepping_diagram.png", "com_path.png", "joint_traces.png", "load_and_strain.png"]
+
+
+def run(config: SnsWalkConfig, options: RunOptions) -> dict[str, Any]:
+    """Run ``sns-walk-v1``; writes config.json, model.xml, metrics.json, timeseries.npz, PNGs."""
+    from locomotor.experiments.output import ProgressBar, attach_video, finish_run
+
+    prepared = prepare(config)
+    out_dir = options.out_dir
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "config.json").write_text(json.dumps(
+        {"config": to_jsonable(config), "seed": options.seed}, indent=2) + "\n")
+    (out_dir / "model.xml").write_text(prepared.hexapod.xml)
+    video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video)
+    with ProgressBar(config.rates().control_steps(config.duration),
+                     enabled=options.progress) as bar:
+        result = prepared.loop.run(config.duration, np.random.default_rng(options.seed),
+                                   progress=bar.update, on_sample=on_sample)
+    result.recording.save(str(out_dir / "timeseries.npz"))
+    metrics = walk_metrics(prepared, result)
+    write_plots(prepared, result, out_dir)
+    return finish_run(out_dir, metrics, video, notes)

@@ -1,0 +1,83 @@
+"""Experiment sns-walk-v1: the Drosophibot walker walking, turning and walking backward."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from locomotor.experiments import sns_walk
+from locomotor.experiments.config import ConfigError
+from locomotor.experiments.registry import RunOptions
+
+
+def _walk(**settings):
+    config = sns_walk.SnsWalkConfig(**{"duration": 16.0, "warmup_s": 6.0, **settings})
+    prepared = sns_walk.prepare(config)
+    result = prepared.loop.run(config.duration, np.random.default_rng(0))
+    assert result.unstable is None
+    return sns_walk.walk_metrics(prepared, result)
+
+
+@pytest.fixture(scope="module")
+def forward(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sns_walk")
+    config = sns_walk.SnsWalkConfig(duration=24.0)
+    sns_walk.run(config, RunOptions(out_dir=out, progress=False))
+    return out, json.loads((out / "metrics.json").read_text())
+
+
+def test_it_walks_forward_at_the_papers_pace(forward):
+    _, metrics = forward
+    assert metrics["falls"] == 0
+    assert 0.0375 <= metrics["speed_m_per_s"] <= 0.0625  # 5 cm/s within 25%
+    assert 1.6 <= metrics["step_period_s"] <= 2.4  # 2 s within 20%
+    assert 0.6 <= metrics["tcs"] <= 0.85
+    assert abs(metrics["heading_drift_deg"]) < 20
+
+
+def test_front_legs_extend_the_fti_in_swing_the_others_flex(forward):
+    _, metrics = forward
+    swing, stance = metrics["fti_change_in_swing_deg"], metrics["fti_change_in_stance_deg"]
+    for leg in ("L1", "R1"):
+        assert swing[leg] > 5 and stance[leg] < -5
+    for leg in ("L2", "L3", "R2", "R3"):
+        assert swing[leg] < -5 and stance[leg] > 5
+
+
+def test_the_reflex_keeps_the_feet_out_of_the_ground(forward):
+    _, metrics = forward
+    for leg, without in metrics["ground_penetration_without_reflex_femur"].items():
+        assert metrics["ground_penetration_with_reflex_femur"][leg] < 0.25 * without
+
+
+def test_outputs(forward):
+    out, _ = forward
+    for name in ("stepping_diagram.png", "joint_traces.png", "load_and_strain.png",
+                 "com_path.png", "timeseries.npz", "config.json", "model.xml"):
+        assert (out / name).exists(), name
+
+
+def test_backward_walking():
+    metrics = _walk(translation=-1.0)
+    assert metrics["falls"] == 0 and metrics["speed_m_per_s"] < -0.03
+
+
+def test_the_turn_rate_grows_with_the_rotation_command():
+    rates = [_walk(translation=0.0, rotation=r)["turn_rate_deg_per_s"] for r in (0.5, 0.75, 1.0)]
+    assert rates[0] > 2.0 and rates[0] < rates[1] < rates[2]
+    right = _walk(translation=0.0, rotation=-0.75)["turn_rate_deg_per_s"]
+    assert right < -2.0
+
+
+@pytest.mark.parametrize(("settings", "field"), [
+    ({"rotation": 1.5}, "rotation"),
+    ({"translation": -2.0}, "translation"),
+    ({"translation": 0.0, "rotation": 0.0}, "translation"),
+    ({"duration": -1.0}, "duration"),
+    ({"warmup_s": 100.0}, "warmup_s"),
+])
+def test_bad_commands_are_refused(settings, field):
+    with pytest.raises(ConfigError, match=field):
+        sns_walk.SnsWalkConfig(**settings)
