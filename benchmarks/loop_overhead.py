@@ -22,7 +22,7 @@ import time
 import mujoco
 import numpy as np
 
-from locomotor.experiments import walknet
+from locomotor.experiments import sns_walk, walknet
 from locomotor.experiments.hexapod_cpg import HexapodCpgConfig, prepare
 
 
@@ -100,13 +100,17 @@ def main() -> None:
         measure(walknet.prepare(walknet.WalknetConfig(duration=args.duration)),
                 {"controller": "walknet", "body": "fly", "goal_ratio": 1.5},
                 args.duration, args.repeats),
+        # Drosophibot's 10 ms control step spans 10 physics steps, like the fly's 1 ms.
+        measure(sns_walk.prepare(sns_walk.SnsWalkConfig(duration=10 * args.duration)),
+                {"controller": "sns_walker", "body": "drosophibot", "goal_ratio": 1.5},
+                10 * args.duration, args.repeats),
     ]
     for case in cases:
         case["goal_met"] = case["ratio_closed_loop_to_bare"] <= case["goal_ratio"]
     print(json.dumps({
         "benchmark": "loop_overhead",
-        "goal": "ratio_closed_loop_to_bare <= goal_ratio per case (CPG walker 1.25, Walknet "
-        "1.5) on the fly preset",
+        "goal": "ratio_closed_loop_to_bare <= goal_ratio per case (CPG walker 1.25 and Walknet "
+        "1.5 on the fly, SNS walker 1.5 on Drosophibot)",
         "machine": platform.processor() or platform.machine(),
         "python": platform.python_version(),
         "mujoco": mujoco.__version__,
