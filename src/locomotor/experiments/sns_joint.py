@@ -83,6 +83,7 @@ from locomotor.bodies.single_joint import (
     build_fti_joint,
     fti_mechanics,
 )
+from locomotor.experiments.checks import count, finite, positive
 from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
 from locomotor.experiments.registry import RunOptions
 from locomotor.neural.decoders import (
@@ -113,24 +114,6 @@ __all__ = [
 EXPERIMENT_ID = "sns-joint-response-v1"
 PROTOCOLS = ("brief", "sparse", "tonic")
 """The three stimulus protocols of figure 5, in order."""
-
-
-def _finite(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ConfigError(f"{name} = {value!r}: expected a finite number")
-    return float(value)
-
-
-def _positive(name: str, value: object, unit: str) -> float:
-    number = _finite(name, value)
-    if not number > 0.0:
-        raise ConfigError(f"{name} = {value!r}: expected a value > 0 {unit}")
-    return number
-
-
-def _count(name: str, value: object, minimum: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f"{name} = {value!r}: expected an integer >= {minimum}")
 
 
 @dataclass(frozen=True)
@@ -186,50 +169,50 @@ class SnsJointConfig:
     def __post_init__(self) -> None:
         if self.leg not in LEG_TYPES:
             raise ConfigError(f"leg = {self.leg!r}: expected one of {list(LEG_TYPES)}")
-        physics_dt = _positive("physics_dt_s", self.physics_dt_s, "s")
-        control_dt = _positive("control_dt_s", self.control_dt_s, "s")
+        physics_dt = positive("physics_dt_s", self.physics_dt_s, "s")
+        control_dt = positive("control_dt_s", self.control_dt_s, "s")
         ratio = control_dt / physics_dt
         if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
             raise ConfigError(
                 f"control_dt_s = {self.control_dt_s!r}: expected a whole multiple of "
                 f"physics_dt_s = {self.physics_dt_s!r}"
             )
-        range_mv = _positive("range_mv", self.range_mv, "mV")
-        command = _positive("command_mv", self.command_mv, "mV")
+        range_mv = positive("range_mv", self.range_mv, "mV")
+        command = positive("command_mv", self.command_mv, "mV")
         if command > range_mv:
             raise ConfigError(
                 f"command_mv = {self.command_mv!r}: expected a voltage in (0, range_mv = "
                 f"{self.range_mv!r}] mV"
             )
-        onset = _finite("onset_s", self.onset_s)
+        onset = finite("onset_s", self.onset_s)
         if onset < 0.0:
             raise ConfigError(f"onset_s = {self.onset_s!r}: expected a time >= 0 s")
         for name in ("brief_pulse_s", "sparse_pulse_s", "tonic_s"):
-            value = _positive(name, getattr(self, name), "s")
+            value = positive(name, getattr(self, name), "s")
             if value < control_dt * (1.0 - 1e-9):
                 raise ConfigError(
                     f"{name} = {value!r}: expected at least one control step, >= control_dt_s "
                     f"= {self.control_dt_s!r} s"
                 )
-        _count("sparse_pulses", self.sparse_pulses, 2)
-        interval = _positive("sparse_interval_s", self.sparse_interval_s, "s")
+        count("sparse_pulses", self.sparse_pulses, 2)
+        interval = positive("sparse_interval_s", self.sparse_interval_s, "s")
         if not interval > self.sparse_pulse_s + 0.5 * control_dt:
             raise ConfigError(
                 f"sparse_interval_s = {self.sparse_interval_s!r}: expected an onset-to-onset "
                 f"interval > sparse_pulse_s = {self.sparse_pulse_s!r} s (a gap between pulses)"
             )
-        _positive("settle_s", self.settle_s, "s")
+        positive("settle_s", self.settle_s, "s")
         for name in ("spring_k", "damping"):
             value = getattr(self, name)
-            if value is not None and _finite(name, value) < 0.0:
+            if value is not None and finite(name, value) < 0.0:
                 raise ConfigError(f"{name} = {value!r}: expected a value >= 0 or none")
-        tolerance = _finite("return_tolerance", self.return_tolerance)
+        tolerance = finite("return_tolerance", self.return_tolerance)
         if not 0.0 < tolerance < 1.0:
             raise ConfigError(
                 f"return_tolerance = {self.return_tolerance!r}: expected a share of the peak "
                 "flexion in (0, 1)"
             )
-        if _finite("smooth_tolerance_rad", self.smooth_tolerance_rad) < 0.0:
+        if finite("smooth_tolerance_rad", self.smooth_tolerance_rad) < 0.0:
             raise ConfigError(
                 f"smooth_tolerance_rad = {self.smooth_tolerance_rad!r}: expected an angle >= 0"
             )

@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from locomotor.experiments.checks import at_least, finite, positive
 from locomotor.experiments.config import ConfigError, to_jsonable
 from locomotor.experiments.registry import RunOptions
 from locomotor.neural.encoders import (
@@ -108,26 +109,6 @@ _POPULATION_COLOURS = {
 # --------------------------------------------------------------------------------------------
 # Validation helpers
 # --------------------------------------------------------------------------------------------
-
-
-def _finite(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ConfigError(f"{name} = {value!r}: expected a finite number")
-    return float(value)
-
-
-def _positive(name: str, value: object, unit: str) -> float:
-    number = _finite(name, value)
-    if not number > 0.0:
-        raise ConfigError(f"{name} = {value!r}: expected a number > 0 ({unit})")
-    return number
-
-
-def _at_least(name: str, value: object, minimum: float, unit: str) -> float:
-    number = _finite(name, value)
-    if not number >= minimum:
-        raise ConfigError(f"{name} = {value!r}: expected a number >= {minimum!r} ({unit})")
-    return number
 
 
 def _bool(name: str, value: object) -> None:
@@ -217,8 +198,8 @@ class SnsStrainFilterConfig:
         Raises:
             ConfigError: Naming the first bad field, its value and what was expected.
         """
-        dt = _positive("dt_s", self.dt_s, "s")
-        tau = _positive("tau_s", self.tau_s, "s")
+        dt = positive("dt_s", self.dt_s, "s")
+        tau = positive("tau_s", self.tau_s, "s")
         if not isinstance(self.method, StrainFilterMethod):
             choices = [member.value for member in StrainFilterMethod]
             raise ConfigError(f"method = {self.method!r}: expected one of {choices}")
@@ -227,11 +208,11 @@ class SnsStrainFilterConfig:
                 f"dt_s = {self.dt_s!r}: expected <= tau_s = {self.tau_s!r} s with the euler "
                 "method (eq. 6 overshoots beyond)"
             )
-        _positive("gain_mv", self.gain_mv, "mV per load unit")
+        positive("gain_mv", self.gain_mv, "mV per load unit")
         _bool("rectify", self.rectify)
-        _positive("range_mv", self.range_mv, "mV")
-        _positive("load_height", self.load_height, "load units")
-        _finite("load_bias", self.load_bias)
+        positive("range_mv", self.range_mv, "mV")
+        positive("load_height", self.load_height, "load units")
+        finite("load_bias", self.load_bias)
         ramps = _positive_tuple("ramp_durations_s", self.ramp_durations_s, "s")
         if len(ramps) < 2:
             raise ConfigError(
@@ -249,13 +230,13 @@ class SnsStrainFilterConfig:
                 f"durations in whole steps of dt_s (increasing loading rates), got {steps} steps"
             )
         for name in ("plateau_s", "rest_s"):
-            duration = _positive(name, getattr(self, name), "s")
+            duration = positive(name, getattr(self, name), "s")
             if _steps(duration, dt) < 1:
                 raise ConfigError(
                     f"{name} = {getattr(self, name)!r}: expected at least one step of "
                     f"dt_s = {self.dt_s!r} s"
                 )
-        share = _finite("max_plateau_share", self.max_plateau_share)
+        share = finite("max_plateau_share", self.max_plateau_share)
         if not 0.0 < share < 1.0:
             raise ConfigError(
                 f"max_plateau_share = {self.max_plateau_share!r}: expected a share in (0, 1)"
@@ -584,9 +565,9 @@ class SnsProprioceptionConfig:
         Raises:
             ConfigError: Naming the first bad field, its value and what was expected.
         """
-        dt = _positive("dt_s", self.dt_s, "s")
-        _finite("neutral_angle_rad", self.neutral_angle_rad)
-        amplitude = _positive("amplitude_rad", self.amplitude_rad, "rad")
+        dt = positive("dt_s", self.dt_s, "s")
+        finite("neutral_angle_rad", self.neutral_angle_rad)
+        amplitude = positive("amplitude_rad", self.amplitude_rad, "rad")
         speeds = _positive_tuple("speeds_rad_s", self.speeds_rad_s, "rad/s")
         steps = [_steps(amplitude / speed, dt) for speed in speeds]
         if min(steps) < 1:
@@ -599,15 +580,15 @@ class SnsProprioceptionConfig:
                 f"speeds_rad_s = {self.speeds_rad_s!r}: expected strictly increasing speeds "
                 f"(in whole ramp steps of dt_s), got ramps of {steps} steps"
             )
-        hold = _positive("hold_s", self.hold_s, "s")
+        hold = positive("hold_s", self.hold_s, "s")
         if _steps(hold, dt) < 1:
             raise ConfigError(
                 f"hold_s = {self.hold_s!r}: expected at least one step of dt_s = {self.dt_s!r} s"
             )
-        _positive("angle_gain_mv_per_rad", self.angle_gain_mv_per_rad, "mV/rad")
-        _positive("speed_gain_mv_per_rad_s", self.speed_gain_mv_per_rad_s, "mV/(rad/s)")
-        _positive("range_mv", self.range_mv, "mV")
-        tolerance = _at_least("tolerance_mv", self.tolerance_mv, 0.0, "mV")
+        positive("angle_gain_mv_per_rad", self.angle_gain_mv_per_rad, "mV/rad")
+        positive("speed_gain_mv_per_rad_s", self.speed_gain_mv_per_rad_s, "mV/(rad/s)")
+        positive("range_mv", self.range_mv, "mV")
+        tolerance = at_least("tolerance_mv", self.tolerance_mv, 0.0, "mV")
         smallest = min(
             self.angle_gain_mv_per_rad * amplitude / max(steps),
             self.speed_gain_mv_per_rad_s * amplitude / (max(steps) * dt),

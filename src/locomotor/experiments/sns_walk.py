@@ -22,6 +22,7 @@ from locomotor.bodies.hexapod import drosophibot
 from locomotor.bodies.legs import LEG_NAMES
 from locomotor.control.sns.ctr_reflex import CtrReflex, fit_ctr_reflex
 from locomotor.control.sns.walker import SnsWalker, WalkerParams
+from locomotor.experiments.checks import positive_fields
 from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
 from locomotor.experiments.registry import RunOptions
 from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
@@ -55,11 +56,8 @@ class SnsWalkConfig:
     contact_threshold_bw: float = 5e-4
 
     def __post_init__(self) -> None:
-        for name in ("duration", "physics_dt", "control_dt", "record_dt",
-                     "contact_threshold_bw"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ConfigError(f"{name} = {value!r}: expected a finite number > 0")
+        positive_fields(self, ("duration", "physics_dt", "control_dt", "record_dt",
+                               "contact_threshold_bw"))
         if not (math.isfinite(self.warmup_s) and 0 <= self.warmup_s < self.duration):
             raise ConfigError(
                 f"warmup_s = {self.warmup_s!r}: expected seconds in [0, duration = "

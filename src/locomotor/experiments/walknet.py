@@ -26,6 +26,7 @@ from locomotor.control.walknet.analysis import (
     tripod_error,
 )
 from locomotor.control.walknet.controller import WalknetController, WalknetParams
+from locomotor.experiments.checks import positive_fields
 from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
 from locomotor.experiments.registry import RunOptions
 from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
@@ -111,12 +112,10 @@ class WalknetConfig:
     contact_threshold_bw: float = 5e-4
 
     def __post_init__(self) -> None:
-        for name in ("duration", "period_s", "push_force_bw", "push_duration_s",
-                     "push_interval_s", "terrain_amplitude_bl", "terrain_cell_bl",
-                     "physics_dt", "control_dt", "record_dt", "contact_threshold_bw"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ConfigError(f"{name} = {value!r}: expected a finite number > 0")
+        positive_fields(self, ("duration", "period_s", "push_force_bw", "push_duration_s",
+                               "push_interval_s", "terrain_amplitude_bl", "terrain_cell_bl",
+                               "physics_dt", "control_dt", "record_dt",
+                               "contact_threshold_bw"))
         for name in ("attitude_kp", "attitude_kd", "attitude_ki"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
