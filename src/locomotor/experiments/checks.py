@@ -44,3 +44,12 @@ def positive_fields(config: object, names: Iterable[str]) -> None:
     """Every named field of ``config`` is a finite number > 0."""
     for name in names:
         positive(name, getattr(config, name))
+
+
+def warmup(config: object) -> None:
+    """``config.warmup_s`` is in [0, ``config.duration``): something is left to measure."""
+    value, duration = config.warmup_s, config.duration  # type: ignore[attr-defined]
+    if not (isinstance(value, int | float) and math.isfinite(value) and 0 <= value < duration):
+        raise ConfigError(
+            f"warmup_s = {value!r}: expected seconds in [0, duration = {duration!r})"
+        )

@@ -10,7 +10,6 @@ reflex (fig. 3c).
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ from locomotor.bodies.hexapod import drosophibot
 from locomotor.bodies.legs import LEG_NAMES
 from locomotor.control.sns.ctr_reflex import CtrReflex, fit_ctr_reflex
 from locomotor.control.sns.walker import SnsWalker, WalkerParams
-from locomotor.experiments.checks import positive_fields
+from locomotor.experiments.checks import positive_fields, warmup
 from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
 from locomotor.experiments.registry import RunOptions
 from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
@@ -58,11 +57,7 @@ class SnsWalkConfig:
     def __post_init__(self) -> None:
         positive_fields(self, ("duration", "physics_dt", "control_dt", "record_dt",
                                "contact_threshold_bw"))
-        if not (math.isfinite(self.warmup_s) and 0 <= self.warmup_s < self.duration):
-            raise ConfigError(
-                f"warmup_s = {self.warmup_s!r}: expected seconds in [0, duration = "
-                f"{self.duration!r})"
-            )
+        warmup(self)
         try:
             self.walker_params()
             self.rates()

@@ -26,7 +26,7 @@ from locomotor.control.walknet.analysis import (
     tripod_error,
 )
 from locomotor.control.walknet.controller import WalknetController, WalknetParams
-from locomotor.experiments.checks import positive_fields
+from locomotor.experiments.checks import positive_fields, warmup
 from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
 from locomotor.experiments.registry import RunOptions
 from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
@@ -120,11 +120,7 @@ class WalknetConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ConfigError(f"{name} = {value!r}: expected a number >= 0")
-        if not (math.isfinite(self.warmup_s) and 0 <= self.warmup_s < self.duration):
-            raise ConfigError(
-                f"warmup_s = {self.warmup_s!r}: expected seconds in [0, duration = "
-                f"{self.duration!r})"
-            )
+        warmup(self)
         if not (math.isfinite(self.learn_s) and self.learn_s > self.warmup_s + 4 * self.period_s):
             raise ConfigError(
                 f"learn_s = {self.learn_s!r}: expected more than warmup_s + 4 periods "
