@@ -6,7 +6,6 @@ into its gait while it walks; metrics skip the first ``warmup_s`` seconds.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, replace
 from enum import StrEnum
@@ -21,7 +20,8 @@ from locomotor.bodies.legs import LEG_NAMES
 from locomotor.bodies.similarity import model_joint_inertia, strouhal_squared
 from locomotor.control.cpg_walker import CpgWalker, CpgWalkerParams, motor_profile
 from locomotor.control.gaits import Gait, gait_offsets
-from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
+from locomotor.experiments.config import ConfigError, json_clean
+from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
@@ -320,10 +320,7 @@ def run(config: HexapodCpgConfig, options: RunOptions) -> dict[str, Any]:
     from locomotor.experiments.output import ProgressBar, attach_video, finish_run
 
     prepared = prepare(config)  # every check happens here, before anything is written
-    out_dir = options.out_dir
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "config.json").write_text(json.dumps(
-        {"config": to_jsonable(prepared.config), "seed": options.seed}, indent=2) + "\n")
+    out_dir = start_run(options.out_dir, prepared.config, options.seed)
     (out_dir / "model.xml").write_text(prepared.hexapod.xml)
     video, on_sample, notes = attach_video(prepared.hexapod.model, prepared.config.video_fps,
                                            options.video)

@@ -41,7 +41,8 @@ from typing import Any
 
 import numpy as np
 
-from locomotor.experiments.config import ConfigError, to_jsonable
+from locomotor.experiments.config import ConfigError
+from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.neural.izhikevich import IzhikevichMethod
 from locomotor.neural.readout import Normalisation, ReadoutMaps, UpdateMode, random_readout
@@ -593,11 +594,7 @@ def run(config: MbReadoutConfig, options: RunOptions) -> dict[str, Any]:
     """
     prepared = prepare(config, options.seed)  # every check happens here
     result = compute(prepared)
-    out_dir = Path(options.out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "config.json").write_text(
-        json.dumps({"config": to_jsonable(config), "seed": options.seed}, indent=2) + "\n"
-    )
+    out_dir = start_run(options.out_dir, config, options.seed)
     result.readout_single.save(out_dir / "readout_fig3.npz")
     result.readout_pair.save(out_dir / "readout_fig4.npz")
     inputs = sorted(result.test_traces)

@@ -69,3 +69,18 @@ def finish_run(
     metrics["notes"] = notes
     (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     return metrics
+
+
+def start_run(out_dir: Path | str, config: object, seed: int) -> Path:
+    """Create the run's folder and write ``config.json`` (the config and seed); the folder.
+
+    Called only once every check has passed, so that bad input writes nothing.
+    """
+    from locomotor.experiments.config import to_jsonable
+
+    folder = Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "config.json").write_text(
+        json.dumps({"config": to_jsonable(config), "seed": seed}, indent=2) + "\n"
+    )
+    return folder

@@ -84,7 +84,8 @@ from locomotor.bodies.single_joint import (
     fti_mechanics,
 )
 from locomotor.experiments.checks import count, finite, positive
-from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
+from locomotor.experiments.config import ConfigError, json_clean
+from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.neural.decoders import (
     ServoDecoderParams,
@@ -707,11 +708,7 @@ def run(config: SnsJointConfig, options: RunOptions) -> dict[str, Any]:
     """
     prepared = prepare(config, options.seed)  # every check happens here
     result = compute(prepared)
-    out_dir = Path(options.out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "config.json").write_text(
-        json.dumps({"config": to_jsonable(config), "seed": options.seed}, indent=2) + "\n"
-    )
+    out_dir = start_run(options.out_dir, config, options.seed)
     arrays: dict[str, np.ndarray] = {}
     for protocol, trace in result.traces.items():
         arrays[f"{protocol}_time_s"] = trace.time_s

@@ -53,7 +53,8 @@ from typing import Any
 import numpy as np
 
 from locomotor.experiments.checks import at_least, finite, positive
-from locomotor.experiments.config import ConfigError, to_jsonable
+from locomotor.experiments.config import ConfigError
+from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.neural.encoders import (
     DEFAULT_RANGE_MV,
@@ -130,6 +131,14 @@ def _positive_tuple(name: str, value: object, unit: str) -> tuple[float, ...]:
 def _steps(duration_s: float, dt_s: float) -> int:
     """Whole steps a duration lasts at ``dt_s`` (at least 0)."""
     return int(round(duration_s / dt_s))
+
+
+def _check_samples(total: int, dt_s: float) -> None:
+    if total > _MAX_SAMPLES:
+        raise ConfigError(
+            f"dt_s = {dt_s!r}: the run would take {total} samples, expected at most "
+            f"{_MAX_SAMPLES} (a larger dt_s or shorter durations)"
+        )
 
 
 def _check_seed(seed: object) -> int:
@@ -243,11 +252,7 @@ class SnsStrainFilterConfig:
             )
         plateau, rest = _steps(self.plateau_s, dt), _steps(self.rest_s, dt)
         total = rest + sum(2 * n + plateau + rest for n in steps)
-        if total > _MAX_SAMPLES:
-            raise ConfigError(
-                f"dt_s = {self.dt_s!r}: the run would take {total} samples, expected at most "
-                f"{_MAX_SAMPLES} (a larger dt_s or shorter durations)"
-            )
+        _check_samples(total, self.dt_s)
 
     def filter_params(self) -> StrainFilterParams:
         """The campaniform-sensilla filter this config describes (one channel).
@@ -507,9 +512,7 @@ def run_strain_filter(config: SnsStrainFilterConfig, options: RunOptions) -> dic
         ConfigError: On a bad config or seed, before anything is written.
     """
     result = compute_strain_filter(config, options.seed)  # every check happens here
-    out_dir = Path(options.out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    _write_json(out_dir / "config.json", {"config": to_jsonable(config), "seed": options.seed})
+    out_dir = start_run(options.out_dir, config, options.seed)
     np.savez_compressed(
         out_dir / "traces.npz",
         time_s=result.series.time_s,
@@ -600,11 +603,7 @@ class SnsProprioceptionConfig:
                 f"of a present quantity, {smallest!r} mV"
             )
         total = _steps(hold, dt) * (4 * len(steps) + 1) + 4 * sum(steps)
-        if total > _MAX_SAMPLES:
-            raise ConfigError(
-                f"dt_s = {self.dt_s!r}: the run would take {total} samples, expected at most "
-                f"{_MAX_SAMPLES} (a larger dt_s or shorter durations)"
-            )
+        _check_samples(total, self.dt_s)
 
     def encoder_params(self) -> ProprioceptionParams:
         """The four-population encoder this config describes (one joint).
@@ -887,9 +886,7 @@ def run_proprioception(config: SnsProprioceptionConfig, options: RunOptions) -> 
         ConfigError: On a bad config or seed, before anything is written.
     """
     result = compute_proprioception(config, options.seed)  # every check happens here
-    out_dir = Path(options.out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    _write_json(out_dir / "config.json", {"config": to_jsonable(config), "seed": options.seed})
+    out_dir = start_run(options.out_dir, config, options.seed)
     np.savez_compressed(
         out_dir / "traces.npz",
         time_s=result.protocol["time_s"],

@@ -27,7 +27,8 @@ from locomotor.control.walknet.analysis import (
 )
 from locomotor.control.walknet.controller import WalknetController, WalknetParams
 from locomotor.experiments.checks import positive_fields, warmup
-from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
+from locomotor.experiments.config import ConfigError, json_clean
+from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
@@ -386,10 +387,7 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
     from locomotor.experiments.output import ProgressBar, attach_video, finish_run
 
     prepared = prepare(config)  # every check happens here, before anything is written
-    out_dir = options.out_dir
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "config.json").write_text(json.dumps(
-        {"config": to_jsonable(config), "seed": options.seed}, indent=2) + "\n")
+    out_dir = start_run(options.out_dir, config, options.seed)
     (out_dir / "model.xml").write_text(prepared.hexapod.xml)
     video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video)
     learning = None

@@ -21,7 +21,8 @@ import numpy as np
 from locomotor.analysis.gait import debounce_contacts, roll_pitch_yaw, tripod_coordination_strength
 from locomotor.bodies.legs import LEG_NAMES
 from locomotor.control.walknet.analysis import phase_series, tripod_error
-from locomotor.experiments.config import ConfigError, to_jsonable
+from locomotor.experiments.config import ConfigError
+from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.experiments.walknet import (
     Perturb,
@@ -173,10 +174,7 @@ def run(config: WalknetCompareConfig, options: RunOptions) -> dict[str, Any]:
     from locomotor.experiments.output import ProgressBar
 
     prepared = {arm: prepare(config.arm(arm)) for arm in ARMS}
-    out_dir = options.out_dir
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "config.json").write_text(json.dumps(
-        {"config": to_jsonable(config), "seed": options.seed}, indent=2) + "\n")
+    out_dir = start_run(options.out_dir, config, options.seed)
     runs: dict[str, tuple[PreparedWalknet, RunResult]] = {}
     steps = prepared[ARMS[0]].config.rates().control_steps(config.duration)
     with ProgressBar(len(ARMS) * steps, enabled=options.progress) as bar:
