@@ -23,7 +23,7 @@ def _walk(**settings):
 @pytest.fixture(scope="module")
 def forward(tmp_path_factory):
     out = tmp_path_factory.mktemp("sns_walk")
-    config = sns_walk.SnsWalkConfig(duration=24.0)
+    config = sns_walk.SnsWalkConfig(duration=60.0)  # the acceptance run
     sns_walk.run(config, RunOptions(out_dir=out, progress=False))
     return out, json.loads((out / "metrics.json").read_text())
 

@@ -258,6 +258,30 @@ def test_step_is_pure_and_matches_step_inplace_and_simulate(method):
     np.testing.assert_array_equal(rec.u[-1], inplace.u)
 
 
+@pytest.mark.parametrize("method", METHODS)
+def test_n_steps_in_one_call_equal_as_many_single_steps(method):
+    rng = np.random.default_rng(6)
+    network, _, _ = random_network(15, 4, rng)
+    current = rng.uniform(0.0, 5.0, 15)
+    single = sns.initial_state(network, u=rng.uniform(0.0, 20.0, 15))
+    batched = single.copy()
+    for _ in range(7):
+        sns.step_inplace(network, single, current, 0.1, method)
+    sns.step_inplace(network, batched, current, 0.1, method, n_steps=7)
+    np.testing.assert_array_equal(batched.u, single.u)
+    np.testing.assert_array_equal(batched.h, single.h)
+
+
+def test_a_bad_n_steps_or_a_blow_up_within_them_is_named():
+    network = sns.sns_network(sns.SNSParams(n_neurons=2, c_mem=0.01), [0], [1], 50.0, 40.0)
+    state = sns.initial_state(network, u=[20.0, 0.0])
+    with pytest.raises(ValueError, match="^n_steps:"):
+        sns.step_inplace(network, state, np.zeros(2), 0.1, n_steps=0)
+    # C = 0.01 nF under 50 uS: the Euler step of 0.1 ms diverges; the step is reported.
+    with pytest.raises(ValueError, match=r"^state\.u: expected finite values, .* at step \d+$"):
+        sns.step_inplace(network, state, np.zeros(2), 0.1, n_steps=10_000)
+
+
 def test_shared_current_broadcasts_over_copies_and_scalars_broadcast_over_neurons():
     params = sns.SNSParams(n_neurons=3)
     state = sns.initial_state(params, batch_size=2)

@@ -761,6 +761,19 @@ def _step_kernel(
 
 
 @numba.njit(cache=True)
+def _steps_kernel(
+    u, h, current, work, table, act_pre, act_lo_inv, act, in_ptr, in_act, syn, dt, method, n
+):  # pragma: no cover - compiled
+    """``n`` checked steps under one current; ``(status, step)`` as :func:`_simulate_kernel`."""
+    net = (table, act_pre, act_lo_inv, act, in_ptr, in_act, syn)
+    for s in range(n):
+        status = _checked_advance(u, h, current, work, net, dt, method)
+        if status >= 0:
+            return status, s
+    return -1, 0
+
+
+@numba.njit(cache=True)
 def _simulate_kernel(
     u,
     h,
@@ -824,10 +837,12 @@ def step_inplace(
     current: npt.ArrayLike,
     dt: float,
     method: Integrator | str = Integrator.EULER,
+    n_steps: int = 1,
 ) -> None:
-    """Advance ``state`` by one step of ``dt`` ms in place (the closed-loop hot path).
+    """Advance ``state`` by ``n_steps`` steps of ``dt`` ms in place (the closed-loop hot path).
 
-    On a ValueError the state is unchanged.
+    On a ValueError the state is unchanged when ``n_steps`` is 1; with more steps it holds
+    the last finite step, and the message names the step that went bad.
 
     Args:
         params: Population or network.
@@ -836,9 +851,11 @@ def step_inplace(
             (B, n).
         dt: Step in ms, > 0.
         method: Integration strategy (``"euler"``: SNS-Toolbox's update; ``"rk4"``).
+        n_steps: Steps to take under this current (one compiled call for all of them).
 
     Raises:
-        ValueError: On a bad ``dt``, ``method`` or shape, or a non-finite current or state.
+        ValueError: On a bad ``dt``, ``method``, ``n_steps`` or shape, or a non-finite
+            current or state.
     """
     # The hot path: a handful of cheap checks, then one compiled call.
     network = params if type(params) is SNSNetwork else _as_network(params)
@@ -857,9 +874,17 @@ def step_inplace(
         current_2d = current.reshape(u2d.shape)  # (n,) -> (1, n); (B, n) stays
     else:
         current_2d = _current_2d(current, state.batch_shape, state.n_neurons)
-    status = _step_kernel(u2d, h2d, current_2d, state._work, *network._kernel_args, dt, code)
+    if n_steps == 1:
+        status = _step_kernel(u2d, h2d, current_2d, state._work, *network._kernel_args, dt, code)
+        if status >= 0:
+            _raise_bad(status, state.batch_shape, state.n_neurons)
+        return
+    n_steps = count("n_steps", n_steps)
+    status, bad_step = _steps_kernel(
+        u2d, h2d, current_2d, state._work, *network._kernel_args, dt, code, n_steps
+    )
     if status >= 0:
-        _raise_bad(status, state.batch_shape, state.n_neurons)
+        _raise_bad(status, state.batch_shape, state.n_neurons, bad_step)
 
 
 def step(

@@ -1,26 +1,20 @@
-"""The Drosophibot walker: leg networks of non-spiking neurons driving servos through MN pairs.
-
-Status: the leg level of the paper's network (decision, PEP / AEP, MN pairs, the CTr
-reflex, Cruse rules, descending commands); each joint's own CPG, intended AEP / PEP
-neurons and swing NSIs are not built yet, so the CTr and FTi follow the leg's phase.
+"""The Drosophibot walker: joint networks of non-spiking neurons driving servos through MN pairs.
 
 Each control step: the body interface encodes the observation (proprioception, tarsus
-load and strain); those signals, the descending commands and the Cruse rules become the
-currents applied to the leg networks (:mod:`.leg_network`); the networks run for the
-step; each joint's motor-neuron pair commands its servo (angle and speed).
+load and strain); the sensory afferents enter the network (:mod:`.leg_network`) as applied
+currents; the network runs for the step; each joint's motor-neuron pair commands its servo
+(angle and speed).
 
-* PEP / AEP reached: the ThC proprioceptor of the stance direction past ``thc_amplitude``
-  drives PEP, that of the swing direction drives AEP (a steep input, ``threshold_gain``).
-* CTr reflex: the FTi angle proprioceptors drive the CTr pair so that the CTr angle follows
-  ``k_FTi`` times the FTi angle (:mod:`.ctr_reflex`), keeping the step height level.
-* Cruse rule 1: a leg is kept from swinging (its PEP neuron inhibited) while its posterior
-  ipsilateral or contralateral neighbour is unloaded, read here as that neighbour's swing
-  neuron being active; rule 2: the posterior ipsilateral leg's strain afferent, which fires
-  as that leg loads at the start of its stance, excites the PEP neuron.
-* Descending commands: ``translation`` in [-1, 1] (forward +) and ``rotation`` in [-1, 1]
-  (+ turns left) set each leg's stance ThC direction and amplitude; the reflex signs
-  (which half of the ThC pair each phase drives, which proprioceptor ends the phase)
-  follow from them.
+Afferent inputs (applied currents):
+
+* every ThC and FTi ``meas`` neuron: its joint's extension minus flexion angle afferent;
+* ``vel+`` / ``vel-``: the ThC extension / flexion speed afferents;
+* ``mis`` (moving in stance): the tarsus load (the velocity part comes through ``vel±``);
+* ``pep_reached``: Cruse rule 2, the posterior ipsilateral leg's strain afferent;
+* CTr ``mn-`` / ``mn+``: the CTr reflex, the FTi extension / flexion angle afferents scaled
+  so the CTr follows ``k_FTi`` times the FTi angle (:mod:`.ctr_reflex`);
+* the descending neurons: the commands ``translation`` (forward +) and ``rotation`` (left +),
+  each in [-1, 1], split into their rectified halves.
 """
 
 from __future__ import annotations
@@ -39,13 +33,9 @@ from locomotor.neural.encoders import Proprioceptor
 from locomotor.sim.model import HexapodModel
 from locomotor.sim.observation import Observation
 
-N_LEGS = 6
-FRONT = (0, 3)
-# Posterior ipsilateral neighbour and contralateral partner of each leg (L1..R3); -1: none.
-POSTERIOR = (1, 2, -1, 4, 5, -1)
-CONTRALATERAL = (3, 4, 5, 0, 1, 2)
+N_LEGS = net.N_LEGS
 TRIPOD_A = (0, 2, 4)  # L1, L3, R2 start in stance
-MIN_STROKE = 0.5  # shortest ThC stroke, share of the full one
+STROKE_RANGE = (0.25, 1.5)  # |stance command| per leg the network can step with
 
 
 @dataclass(frozen=True)
@@ -55,16 +45,30 @@ class WalkerParams:
     Attributes:
         translation: Descending body-translation command in [-1, 1] (+ forward).
         rotation: Descending body-rotation command in [-1, 1] (+ turns left).
-        thc_amplitude_deg: ThC excursion either side of rest at full command, degrees.
-        thc_drive_mv: Motor-neuron drive of the ThC in each phase, mV (sets its speed).
-        fti_amplitude_deg: FTi excursion either side of rest, degrees.
+        thc_amplitude_deg: Intended ThC AEP / PEP either side of rest per unit stance
+            command, degrees.
+        fti_amplitude_deg: The same for the FTi, degrees.
+        thc_target_deg: ThC angle the active half-centre commands, degrees (beyond the
+            AEP / PEP, so the joint reaches them).
+        thc_tonic_mv: ThC motor-neuron tonic drive per unit descending command, mV (the
+            stance speed grows with the command).
+        fti_target_deg: FTi angle the active half-centre commands, degrees.
+        fti_tonic_mv: FTi motor-neuron tonic drive, mV (its speed).
         ctr_lift_deg: CTr levation in swing, degrees.
         ctr_stance_deg: CTr angle in stance before the reflex, degrees.
-        tonic_mv: Tonic drive of the CTr and FTi pairs, mV (sets their speed).
+        ctr_tonic_mv: CTr motor-neuron tonic drive, mV.
+        slow_shunt_g_us: Shunting synapse from the descending ``slow`` neuron onto the ThC
+            motor neurons, uS (a weaker command gives slower, shorter strides).
+        nsi_gain: Gain of the swing NSIs onto the motor neurons.
+        hc_tau_h_ms: NaP inactivation time scale of the half-centres, ms.
+        mis_gain: Gain of ``moving in stance`` onto the stance timing interneurons.
+        timing_gain: Gain of each timing interneuron onto the half-centre half it turns on.
+        timing_gate_g_us: Conductance of its gate onto the other half, uS.
+        rule1_g_us: Conductance of the Cruse rule 1 gate, uS.
+        mis_load_mv_per_nm: Moving-in-stance input per N m of tarsus load, nA per N m.
+        mis_velocity_gain: Scale of the ThC speed afferents into ``vel+`` / ``vel-``.
         reflex_gain: Scale of the CTr reflex (1: the fitted k_FTi).
-        threshold_gain: Steepness of the PEP / AEP inputs, nA per mV past threshold.
-        rule1_nA: Inhibition of a leg's PEP neuron per unloaded neighbour, nA.
-        rule2_nA_per_mv: Excitation of a leg's PEP neuron per mV of its posterior
+        rule2_nA_per_mv: Cruse rule 2: current into ``pep_reached`` per mV of the posterior
             neighbour's strain afferent, nA/mV.
         neural_dt_ms: Neural step, ms.
         interface: Body-interface gains.
@@ -72,19 +76,29 @@ class WalkerParams:
 
     translation: float = 1.0
     rotation: float = 0.0
-    thc_amplitude_deg: float = 6.0
-    thc_drive_mv: float = 20.0
-    fti_amplitude_deg: float = 10.0
-    ctr_lift_deg: float = 25.0
+    thc_amplitude_deg: float = 8.0
+    fti_amplitude_deg: float = 6.0
+    thc_target_deg: float = 12.6
+    thc_tonic_mv: float = 4.0
+    fti_target_deg: float = 6.75
+    fti_tonic_mv: float = 11.25
+    ctr_lift_deg: float = 6.75
     ctr_stance_deg: float = -4.0
-    tonic_mv: float = 10.0
+    ctr_tonic_mv: float = 10.0
+    slow_shunt_g_us: float = 1.5
+    nsi_gain: float = 0.25
+    hc_tau_h_ms: float = 5000.0
+    mis_gain: float = 0.5
+    timing_gain: float = 0.5
+    timing_gate_g_us: float = 1.0
+    rule1_g_us: float = 4.0
+    mis_load_mv_per_nm: float = 20.0
+    mis_velocity_gain: float = 1.0
     reflex_gain: float = 1.0
-    threshold_gain: float = 4.0
-    rule1_nA: float = 200.0
     rule2_nA_per_mv: float = 2.0
     neural_dt_ms: float = 1.0
     interface: InterfaceParams = InterfaceParams(
-        range_of_motion_deg=9.0, min_sweep_period_s=0.35, speed_ratio=1.5
+        range_of_motion_deg=12.0, min_sweep_period_s=0.35 * 12.0 / 9.0, speed_ratio=1.5
     )
 
     def __post_init__(self) -> None:
@@ -92,32 +106,58 @@ class WalkerParams:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and -1.0 <= value <= 1.0):
                 raise ValueError(f"{name} = {value!r}: expected a command in [-1, 1]")
-        if abs(self.translation) + abs(self.rotation) == 0.0:
-            raise ValueError("translation, rotation = 0, 0: expected a command to walk")
-        for name in ("thc_amplitude_deg", "thc_drive_mv", "fti_amplitude_deg", "ctr_lift_deg",
-                     "tonic_mv", "threshold_gain", "neural_dt_ms"):
+        low, high = STROKE_RANGE
+        for side, stroke in (("left", self.rotation - self.translation),
+                             ("right", -self.rotation - self.translation)):
+            if not low <= abs(stroke) <= high:
+                raise ValueError(
+                    f"translation, rotation = {self.translation!r}, {self.rotation!r}: the "
+                    f"{side} legs' stance command |{stroke:+.3g}| is outside the network's "
+                    f"range [{low:g}, {high:g}] (expected |rotation -/+ translation| in it)"
+                )
+        for name in ("thc_amplitude_deg", "fti_amplitude_deg", "thc_target_deg",
+                     "fti_target_deg", "ctr_lift_deg", "hc_tau_h_ms", "mis_gain", "timing_gain",
+                     "timing_gate_g_us", "neural_dt_ms"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
-        for name in ("reflex_gain", "rule1_nA", "rule2_nA_per_mv"):
+        for name in ("thc_tonic_mv", "fti_tonic_mv", "ctr_tonic_mv", "slow_shunt_g_us",
+                     "nsi_gain", "rule1_g_us", "mis_load_mv_per_nm", "mis_velocity_gain",
+                     "reflex_gain", "rule2_nA_per_mv"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number >= 0")
 
+    def design(self) -> net.NetworkDesign:
+        """The network design these parameters give."""
+        decoder_gain = self.interface.speed_ratio * math.radians(self.interface.range_of_motion_deg)
+        mv_per_deg = math.radians(1.0) * net.R_MV / decoder_gain  # MN mV per commanded degree
+        return net.NetworkDesign(
+            angle_code_mv_per_rad=self.interface.angle_gain_mv_per_rad,
+            thc_amplitude_rad=math.radians(self.thc_amplitude_deg),
+            fti_amplitude_rad=math.radians(self.fti_amplitude_deg),
+            thc_drive_mv=self.thc_target_deg * mv_per_deg,
+            thc_tonic_mv=self.thc_tonic_mv,
+            fti_drive_mv=self.fti_target_deg * mv_per_deg,
+            fti_tonic_mv=self.fti_tonic_mv,
+            ctr_lift_mv=self.ctr_lift_deg * mv_per_deg,
+            ctr_depress_mv=-self.ctr_stance_deg * mv_per_deg,
+            ctr_tonic_mv=self.ctr_tonic_mv,
+            slow_shunt_g_us=self.slow_shunt_g_us,
+            nsi_gain=self.nsi_gain,
+            hc_tau_h_ms=self.hc_tau_h_ms,
+            mis_gain=self.mis_gain,
+            timing_gain=self.timing_gain,
+            timing_gate_g_us=self.timing_gate_g_us,
+            rule1_g_us=self.rule1_g_us,
+            dt_ms=self.neural_dt_ms,
+        )
 
-def stance_thc_direction(params: WalkerParams, hexapod: HexapodModel) -> np.ndarray:
-    """(6,) ThC velocity in stance per leg, signed share of full speed (- retracts).
 
-    Walking forward every stance foot moves back (ThC retracts); turning left the left
-    feet move forward and the right ones back, in proportion to their distance from the
-    body's centre; the two commands add.
-    """
-    del hexapod  # every leg is taken as equally far from the centre for now
-    out = np.zeros(N_LEGS)
-    for leg, name in enumerate(LEG_NAMES):
-        side = 1.0 if name.startswith("L") else -1.0
-        out[leg] = -params.translation + params.rotation * side
-    return np.clip(out, -1.0, 1.0)
+def descending_levels(params: WalkerParams) -> np.ndarray:
+    """(4,) activity of the descending neurons (forward, backward, left, right), mV."""
+    t, r = params.translation, params.rotation
+    return net.R_MV * np.array([max(t, 0.0), max(-t, 0.0), max(r, 0.0), max(-r, 0.0)])
 
 
 class SnsWalker:
@@ -125,10 +165,9 @@ class SnsWalker:
 
     Attributes:
         params: Parameters.
-        network: The six leg networks.
+        wired: The network and its indices.
         state: Network state.
         interface: Sensors in, servo commands out.
-        command: (18,) servo position commands, rad.
     """
 
     def __init__(self, hexapod: HexapodModel, reflex: CtrReflex,
@@ -138,38 +177,17 @@ class SnsWalker:
         index = hexapod.index
         self.interface = BodyInterface(hexapod.spec, index.ctrl_low, index.ctrl_high,
                                        p.interface)
-        decoder_gain = p.interface.speed_ratio * math.radians(p.interface.range_of_motion_deg)
-        mv_per_rad = net.R_MV / decoder_gain  # MN voltage difference per commanded radian
-        self._direction = stance_thc_direction(p, hexapod)
-        stance = np.zeros((N_LEGS, 6))
-        swing = np.zeros((N_LEGS, 6))
-        for leg in range(N_LEGS):
-            d = self._direction[leg]
-            # The command sets the stroke's speed and length; a leg whose stroke the
-            # commands cancel still steps, on a short stroke.
-            drive = p.thc_drive_mv * max(abs(d), MIN_STROKE)
-            # ThC: the half that moves it the stance way in stance, the other way in swing.
-            stance[leg, 0 if d > 0 else 1] = drive
-            swing[leg, 1 if d > 0 else 0] = drive
-            # CTr: levate in swing; in stance the reflex sets the angle around ctr_stance.
-            lift = math.radians(p.ctr_lift_deg) * mv_per_rad
-            swing[leg, 2] = lift
-            stance_ctr = math.radians(p.ctr_stance_deg) * mv_per_rad
-            stance[leg, 2 if stance_ctr > 0 else 3] = abs(stance_ctr)
-            # FTi: front legs flex in stance, the others extend (forward walking).
-            fti = math.radians(p.fti_amplitude_deg) * mv_per_rad
-            flex_in_stance = (leg in FRONT) == (d < 0)
-            stance[leg, 5 if flex_in_stance else 4] = fti
-            swing[leg, 4 if flex_in_stance else 5] = fti
-        self.network = net.build_network(net.LegDesign(stance, swing))
+        design = p.design()
+        self.wired = net.build_walker_network(design)
+        self.network = self.wired.network
         self.state = sns.initial_state(self.network)
-        self._bias = np.zeros(net.N_LEGS * net.N_PER_LEG)
-        # The FTi proprioceptors code angle at angle_gain mV/rad; the CTr pair needs
-        # mv_per_rad of voltage difference per commanded radian.
-        self._reflex = reflex.k_fti * p.reflex_gain * mv_per_rad / p.interface.angle_gain_mv_per_rad
-        self._threshold = p.interface.angle_gain_mv_per_rad * math.radians(p.thc_amplitude_deg)
+        self._current = np.zeros(self.network.n_neurons)
+        self._intended = np.array([i for i, name in enumerate(self.wired.names)
+                                   if name.endswith((".aep", ".pep"))])
+        self._descending = descending_levels(p)
+        self._targets, self._afferent_map = self._afferent_wiring(reflex)
+        self._afferents = np.zeros(self._afferent_map.shape[1])
         self._signals = np.zeros(3 * N_LEGS)
-        self.command = self.interface.servo
         self.signal_names = (
             tuple(f"{leg}_stance" for leg in LEG_NAMES)
             + tuple(f"{leg}_load" for leg in LEG_NAMES)
@@ -177,68 +195,112 @@ class SnsWalker:
         )
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Tripod start: L1, L3, R2 in stance, the others in swing (no randomness)."""
+        """Tripod start: L1, L3, R2 in stance, the others in swing (no randomness).
+
+        Every half-centre starts with its stance or swing half active, every decision with
+        the side the commands pick; the network then settles for 0.3 s with the body at
+        rest before walking starts.
+        """
         del rng
-        u = np.zeros(net.N_LEGS * net.N_PER_LEG)
+        w, u = self.wired, np.zeros(self.network.n_neurons)
+        u[w.descending] = self._descending
+        u[w.meas] = net.HALF_R
+        # Intended AEP and PEP start at the rest angle, where the body stands: no AEP or PEP
+        # is "reached" while they settle to the commanded angles.
+        u[self._intended] = net.HALF_R
         for leg in range(N_LEGS):
-            base = leg * net.N_PER_LEG
-            u[base + (net.ST if leg in TRIPOD_A else net.SW)] = net.R_MV
-        self.state = sns.initial_state(self.network, u=u)
+            stance = net.stance_command(leg, "forward") * self.params.translation + (
+                net.stance_command(leg, "left") * self.params.rotation)
+            plus_in_stance = stance > 0
+            fti_plus = plus_in_stance if leg in net.FRONT else not plus_in_stance
+            in_stance = leg in TRIPOD_A
+            for joint, plus in ((0, plus_in_stance), (2, fti_plus)):
+                u[w.decision[leg, joint // 2, 0 if plus else 1]] = net.R_MV
+                half = 0 if plus == in_stance else 1
+                u[w.half_centres[leg, joint, half]] = net.R_MV
+            u[w.ctr_halves[leg, 1 if in_stance else 0]] = net.R_MV
+        # Both halves of each half-centre start with the inactivation of an active one, so
+        # the half set active holds (h_inf of the inactive half would let it win at once).
+        neurons = self.network.neurons
+        h = np.where(neurons.has_nap, neurons.h_inf(np.full_like(u, net.R_MV)), neurons.h_inf(u))
+        self.state = sns.initial_state(self.network, u=u, h=h)
         self.interface.reset()
+        settle = np.zeros(self.network.n_neurons)
+        settle[w.descending] = self._descending
+        for _ in range(round(300.0 / self.params.neural_dt_ms)):
+            sns.step_inplace(self.network, self.state, settle, self.params.neural_dt_ms)
+
+    def _afferent_wiring(self, reflex: CtrReflex) -> tuple[np.ndarray, np.ndarray]:
+        """Which neurons the afferents drive, and how: (targets, weights (targets, afferents)).
+
+        The afferents are the interface's proprioception (18 joints x 4 populations, mV),
+        tarsus load (6, N m) and strain response (6, mV), in that order.
+        """
+        p, w = self.params, self.wired
+        n_proprio = N_LEGS * 3 * 4
+        load0, strain0 = n_proprio, n_proprio + N_LEGS
+
+        def proprio(leg: int, joint: int, population: int) -> int:
+            return (3 * leg + joint) * 4 + population
+
+        # The FTi proprioceptors code angle at angle_gain mV/rad; the CTr pair needs mv_per_rad
+        # of voltage difference per commanded radian (k_FTi < 0: extension depresses).
+        design = p.design()
+        mv_per_rad = design.ctr_lift_mv / math.radians(p.ctr_lift_deg)
+        k_reflex = -reflex.k_fti * p.reflex_gain * mv_per_rad / p.interface.angle_gain_mv_per_rad
+        ext, flex = Proprioceptor.EXTENSION_ANGLE, Proprioceptor.FLEXION_ANGLE
+        entries: list[tuple[int, int, float]] = []  # (neuron, afferent, weight)
+        for leg in range(N_LEGS):
+            for column, joint in ((0, 0), (1, 2)):  # ThC and FTi angle codes
+                entries.append((w.meas[leg, column], proprio(leg, joint, ext), 1.0))
+                entries.append((w.meas[leg, column], proprio(leg, joint, flex), -1.0))
+            for column, population in enumerate((Proprioceptor.EXTENSION_SPEED,
+                                                 Proprioceptor.FLEXION_SPEED)):
+                entries.append((w.velocity[leg, column], proprio(leg, 0, population),
+                                p.mis_velocity_gain))
+            entries.append((w.mis[leg], load0 + leg, p.mis_load_mv_per_nm))
+            if net.POSTERIOR[leg] >= 0:  # Cruse rule 2
+                entries.append((w.pep_reached[leg], strain0 + net.POSTERIOR[leg],
+                                p.rule2_nA_per_mv))
+            entries.append((w.ctr_motor[leg, 1], proprio(leg, 2, ext), k_reflex[leg]))
+            entries.append((w.ctr_motor[leg, 0], proprio(leg, 2, flex), k_reflex[leg]))
+        targets = np.unique([e[0] for e in entries])
+        row = {int(t): i for i, t in enumerate(targets)}
+        weights = np.zeros((len(targets), strain0 + N_LEGS))
+        for neuron, afferent, weight in entries:
+            weights[row[int(neuron)], afferent] += weight
+        return targets, weights
 
     def _currents(self) -> np.ndarray:
-        p, interface = self.params, self.interface
-        current = self._bias
+        """Applied currents of this step: descending commands and afferents (one product)."""
+        interface, a = self.interface, self._afferents
+        n_proprio = N_LEGS * 3 * 4
+        a[:n_proprio] = interface.proprioception.ravel()
+        a[n_proprio : n_proprio + N_LEGS] = interface.load
+        a[n_proprio + N_LEGS :] = interface.strain
+        current = self._current
         current[:] = 0.0
-        u = self.state.u
-        proprio = interface.proprioception.reshape(N_LEGS, 3, 4)
-        for leg in range(N_LEGS):
-            base = leg * net.N_PER_LEG
-            current[base + net.ST] = net.R_MV
-            current[base + net.SW] = net.R_MV
-            d = self._direction[leg]
-            thc = proprio[leg, 0]
-            extension, flexion = Proprioceptor.EXTENSION_ANGLE, Proprioceptor.FLEXION_ANGLE
-            stance_end = thc[extension if d > 0 else flexion]
-            swing_end = thc[flexion if d > 0 else extension]
-            # A leg whose stroke the commands cancel still steps, on a short stroke.
-            threshold = self._threshold * max(abs(d), MIN_STROKE)
-            pep = p.threshold_gain * (stance_end - threshold)
-            # Cruse rule 1: no swing while the posterior or contralateral leg is unloaded.
-            for other in (POSTERIOR[leg], CONTRALATERAL[leg]):
-                if other >= 0:
-                    swinging = max(0.0, u[other * net.N_PER_LEG + net.SW]) / net.R_MV
-                    pep -= p.rule1_nA * min(1.0, swinging)
-            # Cruse rule 2: the posterior leg loading (starting stance) encourages swing.
-            if POSTERIOR[leg] >= 0:
-                pep += p.rule2_nA_per_mv * interface.strain[POSTERIOR[leg]]
-            current[base + net.PEP] = pep
-            current[base + net.AEP] = p.threshold_gain * (swing_end - threshold)
-            # Tonic drive of the CTr and FTi pairs (their speed), and the CTr reflex: FTi
-            # extension depresses, flexion levates, by k_FTi (negative) per radian.
-            for motor in (net.CTR_P, net.CTR_N, net.FTI_P, net.FTI_N):
-                current[base + motor] = p.tonic_mv
-            fti = proprio[leg, 2]
-            k = -self._reflex[leg]  # > 0
-            current[base + net.CTR_N] += k * fti[Proprioceptor.EXTENSION_ANGLE]
-            current[base + net.CTR_P] += k * fti[Proprioceptor.FLEXION_ANGLE]
+        current[self.wired.descending] = self._descending
+        current[self._targets] = self._afferent_map @ a
         return current
 
     def step(self, observation: Observation, dt: float) -> np.ndarray:
-        """Encode, run the leg networks for ``dt``, command the servos."""
+        """Encode, run the network for ``dt``, command the servos."""
         self.interface.read(observation, dt)
         current = self._currents()
         n_sub = max(1, round(dt * 1e3 / self.params.neural_dt_ms))
-        for _ in range(n_sub):
-            sns.step_inplace(self.network, self.state, current, dt * 1e3 / n_sub)
-        u = self.state.u.reshape(N_LEGS, net.N_PER_LEG)
-        motor = np.clip(u[:, net.THC_P :], 0.0, net.R_MV).reshape(N_LEGS * 3, 2)
+        sns.step_inplace(self.network, self.state, current, dt * 1e3 / n_sub, n_steps=n_sub)
+        motor = np.clip(self.state.u[self.wired.motor], 0.0, net.R_MV)
         return self.interface.command(motor, dt)
 
+    def in_stance(self) -> np.ndarray:
+        """(6,) bool: the CTr depression half is the active one (the leg is in stance)."""
+        u = self.state.u[self.wired.ctr_halves]
+        return u[:, 1] > u[:, 0]
+
     def signals(self) -> np.ndarray:
-        """Per leg: stance (1) or swing (0) by the decision neurons, load (N m), strain (mV)."""
-        u = self.state.u.reshape(N_LEGS, net.N_PER_LEG)
-        self._signals[:N_LEGS] = u[:, net.ST] > u[:, net.SW]
+        """Per leg: stance (1) or swing (0) by the CTr half-centre, load (N m), strain (mV)."""
+        self._signals[:N_LEGS] = self.in_stance()
         self._signals[N_LEGS : 2 * N_LEGS] = self.interface.load
         self._signals[2 * N_LEGS :] = self.interface.strain
         return self._signals
