@@ -78,3 +78,24 @@ def test_bad_interface_gains_are_named():
         InterfaceParams(strain_tau_s=0.0)
     with pytest.raises(ValueError, match="speed_ratio"):
         InterfaceParams(speed_ratio=0.5)
+
+
+def test_a_non_finite_reading_or_command_is_named_and_changes_no_servo():
+    from locomotor.bodies.hexapod import drosophibot
+    from locomotor.sim.observation import Observation
+
+    interface = BodyInterface(drosophibot(), np.full(18, -1.0), np.full(18, 1.0))
+    obs = Observation(n_joints=18, n_legs=6)
+    obs.joint_vel[4] = np.nan
+    with pytest.raises(ValueError, match="finite joint angles and velocities.* at joint 4"):
+        interface.read(obs, 0.01)
+    obs.joint_vel[4] = 0.0
+    obs.tarsus_angle[2] = np.inf
+    with pytest.raises(ValueError, match="finite tarsus angles"):
+        interface.read(obs, 0.01)
+    motor = np.full((18, 2), 10.0)
+    motor[7, 1] = np.nan
+    before = interface.servo.copy()
+    with pytest.raises(ValueError, match="motor_mv: expected finite MN voltages"):
+        interface.command(motor, 0.01)
+    np.testing.assert_array_equal(interface.servo, before)

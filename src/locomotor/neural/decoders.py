@@ -51,9 +51,11 @@ The servo is an ideal speed-limited position tracker (a Dynamixel in joint mode,
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 
+import numba
 import numpy as np
 import numpy.typing as npt
 
@@ -81,6 +83,8 @@ __all__ = [
     "SpeedEncoding",
     "SpikeRateDecoderParams",
     "mn_commands",
+    "decoder_arrays",
+    "servo_core",
     "servo_state",
     "servo_step",
     "servo_step_inplace",
@@ -392,13 +396,61 @@ def mn_commands(
         ValueError: On a wrong shape or non-finite voltages.
     """
     voltage = finite_signal("voltage_mv", voltage_mv, (params.n_joints, 2))
-    u = np.clip(voltage, 0.0, params.range_mv)
+    n = params.n_joints
+    flat = np.ascontiguousarray(voltage).reshape(-1, n, 2)
+    angle, speed = np.empty(flat.shape[:2]), np.empty(flat.shape[:2])
+    _commands_core(flat, *decoder_arrays(params), angle, speed)
+    return angle.reshape(voltage.shape[:-1]), speed.reshape(voltage.shape[:-1])
+
+
+def decoder_arrays(params: ServoDecoderParams) -> tuple:
+    """The per-joint arrays :func:`servo_core` takes after ``voltage``, in order."""
     angle_gain, speed_offset, speed_slope = params._coefficients
-    extensor, flexor = u[..., 0], u[..., 1]
-    angle = params.rest_angle_rad + angle_gain * (extensor - flexor)
-    np.clip(angle, params.lower_limit_rad, params.upper_limit_rad, out=angle)
-    speed = 2.0 * speed_offset + speed_slope * (extensor + flexor)
-    return angle, speed
+    return (params.rest_angle_rad, angle_gain, speed_offset, speed_slope, params.lower_limit_rad,
+            params.upper_limit_rad, params.range_mv)
+
+
+@numba.njit(cache=True, inline="always")
+def _mn_command(e, f, j, rest, angle_gain, speed_offset, speed_slope, lower, upper, range_mv):
+    """(angle, speed) commanded by one MN pair: eqs. 4-5 (``pragma: no cover`` compiled)."""
+    e = min(max(e, 0.0), range_mv)
+    f = min(max(f, 0.0), range_mv)
+    angle = min(max(rest[j] + angle_gain[j] * (e - f), lower[j]), upper[j])
+    return angle, 2.0 * speed_offset[j] + speed_slope[j] * (e + f)
+
+
+@numba.njit(cache=True)
+def _commands_core(voltage, rest, angle_gain, speed_offset, speed_slope, lower, upper, range_mv,
+                   angle, speed):  # pragma: no cover - compiled
+    for b in range(voltage.shape[0]):
+        for j in range(voltage.shape[1]):
+            angle[b, j], speed[b, j] = _mn_command(
+                voltage[b, j, 0], voltage[b, j, 1], j, rest, angle_gain, speed_offset,
+                speed_slope, lower, upper, range_mv)
+
+
+@numba.njit(cache=True)
+def servo_core(angle, voltage, rest, angle_gain, speed_offset, speed_slope, lower, upper,
+               range_mv, dt):  # pragma: no cover - compiled
+    """The servo step, compiled: ``angle`` (B, n) in place under MN voltages (B, n, 2).
+
+    No validation: :func:`servo_step_inplace` validates, and a hot loop that built its arrays
+    once may call this directly (the arguments after ``voltage`` are
+    ``decoder_arrays(params)`` and ``dt``). Returns the first flat index with a non-finite
+    voltage (the servo is then left where it was), or -1.
+    """
+    for b in range(voltage.shape[0]):
+        for j in range(voltage.shape[1]):
+            if not (math.isfinite(voltage[b, j, 0]) and math.isfinite(voltage[b, j, 1])):
+                return b * voltage.shape[1] + j
+    for b in range(voltage.shape[0]):
+        for j in range(voltage.shape[1]):
+            target, speed = _mn_command(voltage[b, j, 0], voltage[b, j, 1], j, rest, angle_gain,
+                                        speed_offset, speed_slope, lower, upper, range_mv)
+            limit = speed * dt
+            moved = angle[b, j] + min(max(target - angle[b, j], -limit), limit)
+            angle[b, j] = min(max(moved, lower[j]), upper[j])
+    return -1
 
 
 def servo_state(
@@ -444,15 +496,18 @@ def servo_step_inplace(
     if angle.ndim == 0 or angle.shape[-1] != params.n_joints:
         raise ValueError(f"angle_rad: expected shape (..., {params.n_joints}), got {angle.shape}")
     dt = positive_float("dt", dt, unit="s")
-    target, speed = mn_commands(params, voltage_mv)
-    if not broadcasts_to(target.shape, angle.shape):
+    voltage = float_array("voltage_mv", voltage_mv)
+    n = params.n_joints
+    if voltage.shape[-2:] != (n, 2):
+        raise ValueError(f"voltage_mv: expected shape (..., {n}, 2), got {voltage.shape}")
+    if not broadcasts_to(voltage.shape[:-1], angle.shape):
         raise ValueError(
             f"voltage_mv: expected a shape broadcastable to {(*angle.shape, 2)}, got "
-            f"{np.shape(voltage_mv)}"
+            f"{voltage.shape}"
         )
-    limit = speed * dt
-    angle += np.clip(target - angle, -limit, limit)
-    np.clip(angle, params.lower_limit_rad, params.upper_limit_rad, out=angle)
+    pairs = np.ascontiguousarray(np.broadcast_to(voltage, (*angle.shape, 2))).reshape(-1, n, 2)
+    if servo_core(angle.reshape(-1, n), pairs, *decoder_arrays(params), dt) >= 0:
+        raise ValueError(f"voltage_mv: expected finite values, got {voltage_mv!r}")
 
 
 def servo_step(

@@ -36,9 +36,11 @@ unit) and rectified to the network range ``[0, R]``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import IntEnum, StrEnum
 
+import numba
 import numpy as np
 import numpy.typing as npt
 
@@ -63,6 +65,8 @@ __all__ = [
     "StrainFilterParams",
     "encode_proprioception",
     "filter_strain",
+    "proprioception_core",
+    "strain_core",
     "strain_response",
     "strain_state",
     "strain_step",
@@ -165,14 +169,38 @@ def encode_proprioception(
         raise ValueError(
             f"velocity_rad_s: expected the shape of angle_rad {angle.shape}, got {velocity.shape}"
         )
-    drive = np.empty((*angle.shape, 4))
-    excursion = params.angle_gain_mv_per_rad * (angle - params.neutral_angle_rad)
-    speed = params.speed_gain_mv_per_rad_s * velocity
-    drive[..., Proprioceptor.EXTENSION_ANGLE] = excursion
-    drive[..., Proprioceptor.FLEXION_ANGLE] = -excursion
-    drive[..., Proprioceptor.EXTENSION_SPEED] = speed
-    drive[..., Proprioceptor.FLEXION_SPEED] = -speed
-    return np.clip(drive, 0.0, params.range_mv, out=drive)
+    out = np.empty((*angle.shape, 4))
+    proprioception_core(
+        np.ascontiguousarray(angle).reshape(-1, n), np.ascontiguousarray(velocity).reshape(-1, n),
+        params.neutral_angle_rad, params.angle_gain_mv_per_rad, params.speed_gain_mv_per_rad_s,
+        params.range_mv, out.reshape(-1, n, 4),
+    )
+    return out
+
+
+@numba.njit(cache=True)
+def proprioception_core(
+    angle, velocity, neutral, angle_gain, speed_gain, range_mv, out
+):  # pragma: no cover - compiled
+    """The encoder itself, compiled: (B, n) angles and velocities into ``out`` (B, n, 4).
+
+    No validation: :func:`encode_proprioception` validates, and a hot loop that built its
+    arrays once may call this directly. Returns the first (row, joint) flat index with a
+    non-finite input, or -1.
+    """
+    bad = -1
+    for b in range(angle.shape[0]):
+        for j in range(angle.shape[1]):
+            a, v = angle[b, j], velocity[b, j]
+            if bad < 0 and not (math.isfinite(a) and math.isfinite(v)):
+                bad = b * angle.shape[1] + j
+            excursion = angle_gain[j] * (a - neutral[j])
+            speed = speed_gain[j] * v
+            out[b, j, 0] = min(max(excursion, 0.0), range_mv)
+            out[b, j, 1] = min(max(-excursion, 0.0), range_mv)
+            out[b, j, 2] = min(max(speed, 0.0), range_mv)
+            out[b, j, 3] = min(max(-speed, 0.0), range_mv)
+    return bad
 
 
 # --------------------------------------------------------------------------------------------
@@ -295,7 +323,34 @@ def strain_step_inplace(
     u = _signal("load", load, params.n_channels)
     if not broadcasts_to(u.shape, state.shape):
         raise ValueError(f"load: expected a shape broadcastable to {state.shape}, got {u.shape}")
-    state += fraction * (u - state)
+    n = params.n_channels
+    x = state.reshape(-1, n)  # a view: the update lands in ``state``
+    samples = np.ascontiguousarray(np.broadcast_to(u, state.shape)).reshape(-1, n)
+    strain_core(x, samples, fraction, params.gain_mv, params.rectify, params.range_mv,
+                np.empty_like(x))
+
+
+@numba.njit(cache=True)
+def strain_core(state, load, fraction, gain, rectify, range_mv, response):  # pragma: no cover
+    """Eq. 6, compiled: one sample ``load`` (B, n) into ``state`` (B, n), response out.
+
+    The afferent response (gain, optional rectification) goes to ``response`` (B, n). No
+    validation (see :func:`proprioception_core`). Returns the first flat index with a
+    non-finite load, or -1.
+    """
+    bad = -1
+    for b in range(state.shape[0]):
+        for j in range(state.shape[1]):
+            u = load[b, j]
+            if bad < 0 and not math.isfinite(u):
+                bad = b * state.shape[1] + j
+            x = state[b, j] + fraction[j] * (u - state[b, j])
+            state[b, j] = x
+            y = gain[j] * (u - x)
+            if rectify:
+                y = min(max(y, 0.0), range_mv)
+            response[b, j] = y
+    return bad
 
 
 def strain_step(
@@ -377,11 +432,11 @@ def filter_strain(
         raise ValueError(
             f"state: expected a shape broadcastable to {u.shape[1:]}, got {np.shape(x0)}"
         ) from None
+    n = params.n_channels
+    u = np.ascontiguousarray(u)
     responses = np.empty(u.shape)
+    x2d = x.reshape(-1, n)
     for k in range(u.shape[0]):
-        x += fraction * (u[k] - x)
-        responses[k] = u[k] - x
-    responses *= params.gain_mv
-    if params.rectify:
-        np.clip(responses, 0.0, params.range_mv, out=responses)
+        strain_core(x2d, u[k].reshape(-1, n), fraction, params.gain_mv, params.rectify,
+                    params.range_mv, responses[k].reshape(-1, n))
     return responses, x

@@ -24,14 +24,18 @@ import numpy as np
 
 from locomotor.bodies.hexapod import HexapodSpec
 from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
-from locomotor.neural.decoders import ServoDecoderParams, servo_state, servo_step_inplace
+from locomotor.neural.decoders import (
+    ServoDecoderParams,
+    decoder_arrays,
+    servo_core,
+    servo_state,
+)
 from locomotor.neural.encoders import (
     ProprioceptionParams,
     StrainFilterParams,
-    encode_proprioception,
-    strain_response,
+    proprioception_core,
+    strain_core,
     strain_state,
-    strain_step_inplace,
 )
 from locomotor.sim.observation import Observation
 
@@ -116,6 +120,8 @@ class BodyInterface:
         self.load = np.zeros(N_LEGS)
         self.strain = np.zeros(N_LEGS)
         self.servo = servo_state(self._decoder)
+        self._decoder_arrays = decoder_arrays(self._decoder)
+        self._fraction, self._fraction_dt = np.zeros(N_LEGS), -1.0
 
     def reset(self, joint_angles: np.ndarray | None = None) -> None:
         """Servos at ``joint_angles`` (rest when None), filters unadapted at zero load."""
@@ -126,18 +132,49 @@ class BodyInterface:
         self.strain[:] = 0.0
 
     def read(self, observation: Observation, dt: float) -> None:
-        """Encode the observation: proprioception, tarsus load and its strain response."""
-        self.proprioception[:] = encode_proprioception(
-            self._proprio, observation.joint_pos, observation.joint_vel
+        """Encode the observation: proprioception, tarsus load and its strain response.
+
+        Runs the encoders' compiled cores on this interface's own buffers (their public
+        functions validate the same shapes once, here, at construction).
+
+        Raises:
+            ValueError: If a joint angle, velocity or tarsus angle is not finite.
+        """
+        n = N_LEGS * N_JOINTS
+        p = self._proprio
+        bad = proprioception_core(
+            observation.joint_pos.reshape(1, n), observation.joint_vel.reshape(1, n),
+            p.neutral_angle_rad, p.angle_gain_mv_per_rad, p.speed_gain_mv_per_rad_s,
+            p.range_mv, self.proprioception.reshape(1, n, 4),
         )
+        if bad >= 0:
+            raise ValueError(
+                f"observation: expected finite joint angles and velocities, got "
+                f"{observation.joint_pos[bad]!r}, {observation.joint_vel[bad]!r} at joint {bad}"
+            )
         # Loading the foot bends the tarsus up (a positive angle about the pitch axis,
         # which raises a segment's tip) against its spring; a foot cannot be pulled.
         np.multiply(observation.tarsus_angle, self._tarsus_k, out=self.load)
         np.maximum(self.load, 0.0, out=self.load)
-        strain_step_inplace(self._strain, self._filter, self.load, dt)
-        self.strain[:] = strain_response(self._strain, self._filter, self.load)
+        if dt != self._fraction_dt:
+            self._fraction, self._fraction_dt = self._strain.update_fraction(dt), dt
+        s = self._strain
+        bad = strain_core(self._filter.reshape(1, N_LEGS), self.load.reshape(1, N_LEGS),
+                          self._fraction, s.gain_mv, s.rectify, s.range_mv,
+                          self.strain.reshape(1, N_LEGS))
+        if bad >= 0:
+            raise ValueError(
+                f"observation: expected finite tarsus angles, got {observation.tarsus_angle!r}"
+            )
 
     def command(self, motor_mv: np.ndarray, dt: float) -> np.ndarray:
-        """Servo position commands (18,) after ``dt`` under MN voltages (18, 2) [ext, flex]."""
-        servo_step_inplace(self._decoder, self.servo, motor_mv, dt)
+        """Servo position commands (18,) after ``dt`` under MN voltages (18, 2) [ext, flex].
+
+        Raises:
+            ValueError: If a voltage is not finite (the servos then stay where they were).
+        """
+        n = N_LEGS * N_JOINTS
+        motor = np.ascontiguousarray(motor_mv, dtype=np.float64).reshape(1, n, 2)
+        if servo_core(self.servo.reshape(1, n), motor, *self._decoder_arrays, dt) >= 0:
+            raise ValueError(f"motor_mv: expected finite MN voltages, got {motor_mv!r}")
         return self.servo

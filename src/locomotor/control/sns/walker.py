@@ -96,7 +96,7 @@ class WalkerParams:
     mis_velocity_gain: float = 1.0
     reflex_gain: float = 1.0
     rule2_nA_per_mv: float = 2.0
-    neural_dt_ms: float = 1.0
+    neural_dt_ms: float = 2.0
     interface: InterfaceParams = InterfaceParams(
         range_of_motion_deg=12.0, min_sweep_period_s=0.35 * 12.0 / 9.0, speed_ratio=1.5
     )
@@ -290,7 +290,7 @@ class SnsWalker:
         current = self._currents()
         n_sub = max(1, round(dt * 1e3 / self.params.neural_dt_ms))
         sns.step_inplace(self.network, self.state, current, dt * 1e3 / n_sub, n_steps=n_sub)
-        motor = np.clip(self.state.u[self.wired.motor], 0.0, net.R_MV)
+        motor = self.state.u[self.wired.motor]  # the servo core clips to [0, R]
         return self.interface.command(motor, dt)
 
     def in_stance(self) -> np.ndarray:
