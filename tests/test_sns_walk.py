@@ -55,7 +55,7 @@ def test_the_reflex_keeps_the_feet_out_of_the_ground(forward):
 def test_outputs(forward):
     out, _ = forward
     for name in ("stepping_diagram.png", "joint_traces.png", "load_and_strain.png",
-                 "com_path.png", "timeseries.npz", "config.json", "model.xml"):
+                 "com_path.png", "timeseries.npz", "config.json", "model.xml", "wiring.txt"):
         assert (out / name).exists(), name
 
 
@@ -71,10 +71,19 @@ def test_the_turn_rate_grows_with_the_rotation_command():
     assert right < -2.0
 
 
+def test_a_curve_turns_the_way_the_rotation_command_says():
+    for rotation in (0.25, -0.25):
+        metrics = _walk(translation=0.75, rotation=rotation, duration=40.0)
+        assert metrics["falls"] == 0 and metrics["speed_m_per_s"] > 0.03
+        assert np.sign(metrics["turn_rate_deg_per_s"]) == np.sign(rotation)
+        assert abs(metrics["turn_rate_deg_per_s"]) > 0.5
+
+
 @pytest.mark.parametrize(("settings", "field"), [
     ({"rotation": 1.5}, "rotation"),
     ({"translation": -2.0}, "translation"),
     ({"translation": 0.0, "rotation": 0.0}, "translation"),
+    ({"translation": 1.0, "rotation": 0.5}, "right legs' stance command"),
     ({"duration": -1.0}, "duration"),
     ({"warmup_s": 100.0}, "warmup_s"),
 ])

@@ -168,6 +168,8 @@ def walk_metrics(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]
         "ground_penetration_with_reflex_femur": dict(
             zip(LEG_NAMES, reflex.penetration_reflex.tolist(), strict=True)),
         "measured_from_s": config.warmup_s,
+        "n_neurons": prepared.walker.network.n_neurons,
+        "n_synapses": prepared.walker.network.n_synapses,
     }
     metrics.update(leg_patterns(prepared, result))
     return json_clean(metrics)
@@ -214,12 +216,18 @@ def write_plots(prepared: PreparedSnsWalk, result: RunResult, out_dir: Path) -> 
 
 
 def run(config: SnsWalkConfig, options: RunOptions) -> dict[str, Any]:
-    """Run ``sns-walk-v1``; writes config.json, model.xml, metrics.json, timeseries.npz, PNGs."""
+    """Run ``sns-walk-v1``.
+
+    Writes config.json, model.xml, wiring.txt, metrics.json, timeseries.npz and the PNGs.
+    """
     from locomotor.experiments.output import ProgressBar, attach_video, finish_run
 
     prepared = prepare(config)
     out_dir = start_run(options.out_dir, config, options.seed)
     (out_dir / "model.xml").write_text(prepared.hexapod.xml)
+    # The network as a wiring diagram: every synapse and what it computes.
+    wired = prepared.walker.wired
+    (out_dir / "wiring.txt").write_text("\n".join(wired.wiring) + "\n")
     video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video)
     with ProgressBar(config.rates().control_steps(config.duration),
                      enabled=options.progress) as bar:

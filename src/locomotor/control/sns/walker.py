@@ -1,7 +1,7 @@
 """The Drosophibot walker: joint networks of non-spiking neurons driving servos through MN pairs.
 
 Each control step: the body interface encodes the observation (proprioception, tarsus
-load and strain); the sensory afferents enter the network (:mod:`.leg_network`) as applied
+load and strain); the sensory afferents enter the network (:mod:`.walker_network`) as applied
 currents; the network runs for the step; each joint's motor-neuron pair commands its servo
 (angle and speed).
 
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from locomotor.bodies.legs import LEG_NAMES
-from locomotor.control.sns import leg_network as net
+from locomotor.control.sns import walker_network as net
 from locomotor.control.sns.ctr_reflex import CtrReflex
 from locomotor.control.sns.interface import BodyInterface, InterfaceParams
 from locomotor.neural import sns
@@ -35,7 +35,7 @@ from locomotor.sim.observation import Observation
 
 N_LEGS = net.N_LEGS
 TRIPOD_A = (0, 2, 4)  # L1, L3, R2 start in stance
-STROKE_RANGE = (0.25, 1.5)  # |stance command| per leg the network can step with
+STROKE_RANGE = (0.25, 1.0)  # |stance command| per leg the network can step with
 
 
 @dataclass(frozen=True)
