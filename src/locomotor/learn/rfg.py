@@ -124,10 +124,14 @@ class RandomFunctionGenerator:
 
     def draw(self, time: float, current: np.ndarray) -> np.ndarray:
         """Start a move at ``time`` from ``current`` (n,) to new random values; returns them."""
+        self.move(time, current, self._rng.uniform(self._low, self._high))
+        return self.target.copy()
+
+    def move(self, time: float, current: np.ndarray, target: np.ndarray) -> None:
+        """Start a move at ``time`` from ``current`` to a given ``target`` (a replay, a return)."""
         self.start_time = float(time)
         self.start = np.array(current, dtype=float)
-        self.target = self._rng.uniform(self._low, self._high)
-        return self.target.copy()
+        self.target = np.array(target, dtype=float)
 
     def value(self, time: float) -> np.ndarray:
         """(n,) parameter values at ``time`` along the current move."""
