@@ -1,6 +1,7 @@
 """The built-in experiments (imported by :func:`locomotor.experiments.registry.experiments`)."""
 
 from locomotor.experiments import (
+    climb_learn,
     hexapod_cpg,
     mb_readout,
     sns_joint,
@@ -88,5 +89,14 @@ register(
         "translation / rotation commands; speed, period, TCS, per-leg FTi and load patterns",
         default_config=sns_walk.SnsWalkConfig(),
         run=sns_walk.run,
+    )
+)
+register(
+    Experiment(
+        id="climb-learn-v1",
+        description="Motor-skill learning on the fly: RFG search of the three climbing phases "
+        "over a campaign of trials on one step, logged and resumable",
+        default_config=climb_learn.ClimbLearnConfig(),
+        run=climb_learn.run,
     )
 )

@@ -1,0 +1,189 @@
+"""Experiment ``climb-learn-v1``: the fly's CPG walker searches for a way up a step with the RFG.
+
+A campaign of ``trials`` climbing trials (:mod:`locomotor.learn.climb_trial`) on one step,
+each from a random start, logged to ``trials.jsonl`` one trial at a time; a killed run
+started again with the same ``--out`` folder, config and seed resumes from its log
+(:mod:`locomotor.learn.campaign`). Outputs: ``config.json``, ``trials.jsonl``,
+``metrics.json`` (trials, climbs, the best climb and its parameters, rewards, times) and the
+plots ``reward_distribution.png`` (the paper's fig. 9b: per trial the range and mean of its
+events' rewards and its cumulative reward) and ``best_profiles.png`` (the best climb's
+parameter moves, fig. 10).
+
+Not built yet: the mushroom-body memory the best climb is learned into, and the tests that
+climb with it (``climb-test-v1``, ``climb-stairs-v1``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from locomotor.experiments.checks import positive_fields
+from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
+from locomotor.experiments.hexapod_cpg import HexapodCpgStepConfig, prepare
+from locomotor.experiments.output import start_run
+from locomotor.experiments.registry import RunOptions
+from locomotor.learn.campaign import run_campaign
+from locomotor.learn.climb_trial import ClimbTrial, TrialConfig
+from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase, ClimbSensor, StepEdge
+
+
+@dataclass(frozen=True)
+class ClimbLearnConfig:
+    """Config of ``climb-learn-v1``.
+
+    Attributes:
+        step_height: Step height, m (the paper's 0.9 mm; 1.4 mm is its second height).
+        trials: Trials in the campaign.
+        step_distance: Nominal distance of the step's edge ahead of the start, m.
+        start_spread: Start positions vary uniformly within this of the nominal one, m.
+        approach_distance: Front feet this near the edge end the approach, m.
+        com_margin: The centre of mass this far past the edge ends phase 2, m.
+        attempt_cycles: Step cycles each attempt has to reach its phase's event.
+        transition_cycles: Step cycles a parameter move takes.
+        max_events: Events after which a trial times out.
+    """
+
+    step_height: float = 0.9e-3
+    trials: int = 20
+    step_distance: float = 11e-3
+    start_spread: float = 1.6e-3
+    approach_distance: float = 0.8e-3
+    com_margin: float = 1e-4
+    attempt_cycles: float = 8.0
+    transition_cycles: float = 0.5
+    max_events: int = 15
+
+    def __post_init__(self) -> None:
+        positive_fields(self, ("step_height", "step_distance", "approach_distance",
+                               "com_margin", "attempt_cycles", "transition_cycles"))
+        for name in ("trials", "max_events"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise ConfigError(f"{name} = {value!r}: expected an integer >= 1")
+        if not (math.isfinite(self.start_spread) and 0 <= self.start_spread
+                < self.step_distance - self.approach_distance):
+            raise ConfigError(
+                f"start_spread = {self.start_spread!r}: expected >= 0 and less than "
+                f"step_distance - approach_distance = "
+                f"{self.step_distance - self.approach_distance!r} m"
+            )
+
+
+def build_trial(config: ClimbLearnConfig) -> ClimbTrial:
+    """The fly's CPG walker facing the config's step, with the climbing sensor."""
+    prepared = prepare(HexapodCpgStepConfig(duration=2.0, step_height=config.step_height,
+                                            step_distance=config.step_distance))
+    loop = prepared.loop
+    edge = StepEdge(config.step_distance, config.step_height, config.approach_distance,
+                    config.com_margin)
+    sensor = ClimbSensor(loop.model, loop.index, loop.units, edge)
+    settings = TrialConfig(period_s=prepared.config.period_s,  # type: ignore[arg-type]
+                           attempt_cycles=config.attempt_cycles,
+                           transition_cycles=config.transition_cycles,
+                           max_events=config.max_events)
+    return ClimbTrial(loop, sensor, settings)
+
+
+def _check_resume(out_dir: Path, config: ClimbLearnConfig, seed: int) -> None:
+    """Refuse to add to a log written under another config or seed."""
+    saved = out_dir / "config.json"
+    if (out_dir / "trials.jsonl").exists() and saved.exists():
+        before = json.loads(saved.read_text())
+        now = json.loads(json.dumps({"config": to_jsonable(config), "seed": seed}))
+        if before != now:
+            raise ConfigError(
+                f"out_dir = {str(out_dir)!r}: holds a campaign of another config or seed "
+                f"({before}); expected {now}, or a new folder"
+            )
+
+
+def campaign_metrics(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: int | None,
+                     ran: int, wall_s: float) -> dict[str, Any]:
+    """The campaign's figures."""
+    events = [e for t in trials for e in t["events"]]
+    per_phase = {str(int(p)): {"attempts": sum(e["phase"] == p for e in events),
+                               "successes": sum(e["phase"] == p and e["success"]
+                                                for e in events)}
+                 for p in (ClimbPhase.FRONT_LEGS, ClimbPhase.BODY, ClimbPhase.HIND_LEGS)}
+    best_record = trials[best] if best is not None else None
+    return json_clean({
+        "step_height_m": config.step_height,
+        "trials": len(trials),
+        "climbs": sum(t["climbed"] for t in trials),
+        "trials_run_this_call": ran,
+        "wall_seconds_this_call": wall_s,
+        "sim_seconds_total": sum(t["sim_seconds"] for t in trials),
+        "events_total": len(events),
+        "phase_outcomes": per_phase,
+        "furthest_phase_per_trial": [t["reached_phase"] for t in trials],
+        "cumulative_reward_per_trial": [t["cumulative_reward"] for t in trials],
+        "best_trial": best,
+        "best_cumulative_reward": None if best_record is None else best_record["cumulative_reward"],
+        "best_parameters": None if best_record is None else {
+            p.name: best_record["accepted"][str(int(phase))][i]
+            for phase, params in CLIMB_PARAMETERS.items() for i, p in enumerate(params)},
+        "unstable_trials": sum(t["unstable"] is not None for t in trials),
+    })
+
+
+def write_plots(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: int | None,
+                out_dir: Path) -> list[str]:
+    """Reward distribution per trial (fig. 9b) and the best climb's parameter moves (fig. 10)."""
+    import matplotlib.pyplot as plt
+
+    figure, ax = plt.subplots(figsize=(8, 4))
+    for t in trials:
+        rewards = [e["reward"] for e in t["events"]] or [0.0]
+        ax.errorbar(t["trial"], np.mean(rewards), yerr=[[np.mean(rewards) - min(rewards)],
+                                                         [max(rewards) - np.mean(rewards)]],
+                    fmt="o", color="tab:blue", capsize=3)
+        if t["climbed"]:
+            ax.plot(t["trial"], t["cumulative_reward"], "*", color="tab:red", ms=12)
+    ax.set_xlabel("trial")
+    ax.set_ylabel("event reward (mean, range); * cumulative reward of a climb")
+    ax.set_title(f"climb-learn-v1, step {config.step_height * 1e3:.2g} mm")
+    figure.tight_layout()
+    figure.savefig(out_dir / "reward_distribution.png", dpi=90)
+    plt.close(figure)
+    names = ["reward_distribution.png"]
+    if best is None:
+        return names
+    figure, axes = plt.subplots(1, 3, figsize=(12, 3.5))
+    s = np.linspace(0.0, 1.0, 50)
+    for ax, (phase, params) in zip(axes, CLIMB_PARAMETERS.items(), strict=True):
+        for i, p in enumerate(params):
+            value = trials[best]["accepted"][str(int(phase))][i]
+            ax.plot(s * config.transition_cycles, value * 0.5 * (1 - np.cos(np.pi * s)),
+                    label=p.name)
+        ax.set_title(f"phase {int(phase)}")
+        ax.set_xlabel("step cycles into the phase")
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("move from the walking value to (rad)")
+    figure.tight_layout()
+    figure.savefig(out_dir / "best_profiles.png", dpi=90)
+    plt.close(figure)
+    return [*names, "best_profiles.png"]
+
+
+def run(config: ClimbLearnConfig, options: RunOptions) -> dict[str, Any]:
+    """Run (or resume) ``climb-learn-v1``."""
+    from locomotor.experiments.output import finish_run
+
+    trial = build_trial(config)
+    out_dir = Path(options.out_dir)
+    _check_resume(out_dir, config, options.seed)
+    out_dir = start_run(out_dir, config, options.seed)
+    started = time.perf_counter()
+    summary = run_campaign(trial, config.trials, options.seed, out_dir / "trials.jsonl",
+                           config.start_spread)
+    wall = time.perf_counter() - started
+    metrics = campaign_metrics(config, summary.trials, summary.best, summary.ran, wall)
+    write_plots(config, summary.trials, summary.best, out_dir)
+    return finish_run(out_dir, metrics, None, [])

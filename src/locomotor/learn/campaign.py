@@ -1,0 +1,135 @@
+"""A learning campaign: climbing trials with the RFG, logged line by line, resumable.
+
+Trial ``i`` draws everything from child ``i`` of ``numpy.random.SeedSequence(seed)``: its
+start position (uniform within ``start_spread`` of the nominal one), then the CPG's initial
+state and every RFG draw. So trial ``i`` is the same whether it runs in one go or after a
+restart, and a campaign is the same bit for bit for one seed.
+
+The log (``trials.jsonl``) holds one JSON object per finished trial, written and flushed
+when the trial ends. On start the campaign reads it back, keeps every complete line (a line
+cut short by a kill is dropped) and runs only the trials not yet logged. The best climb is
+the climbing trial with the highest cumulative reward (the earliest on a tie): the paper
+learns a climb into the memory only when it beats the best so far.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from locomotor.learn.climb_trial import ClimbTrial, TrialResult
+
+__all__ = ["CampaignSummary", "best_climb", "read_log", "run_campaign"]
+
+
+@dataclass(frozen=True)
+class CampaignSummary:
+    """What a campaign's log says.
+
+    Attributes:
+        trials: Every logged trial, in order (the records of :func:`trial_record`).
+        ran: Trials this call ran (the others were read from the log).
+        best: Index of the best climb, or None if no trial climbed.
+    """
+
+    trials: list[dict[str, Any]]
+    ran: int
+    best: int | None
+
+
+def trial_record(index: int, start_offset: float, result: TrialResult) -> dict[str, Any]:
+    """The log line of one trial (plain JSON types)."""
+    return {
+        "trial": index,
+        "start_offset_m": start_offset,
+        "climbed": result.climbed,
+        "reached_phase": result.reached,
+        "cumulative_reward": result.cumulative_reward,
+        "accepted": {str(k): list(v) for k, v in result.accepted.items()},
+        "sim_seconds": result.sim_seconds,
+        "unstable": result.unstable,
+        "events": [asdict(e) for e in result.events],
+    }
+
+
+def read_log(path: Path) -> list[dict[str, Any]]:
+    """The complete trial records of a log, in order (missing file: none)."""
+    if not path.exists():
+        return []
+    records = []
+    for number, line in enumerate(path.read_text().splitlines()):
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError:
+            break  # a line cut short by a kill: the trial reruns
+        if record.get("trial") != number:
+            raise ValueError(f"{path}: line {number + 1} holds trial {record.get('trial')!r}, "
+                             f"expected trial {number}")
+        records.append(record)
+    return records
+
+
+def best_climb(trials: list[dict[str, Any]]) -> int | None:
+    """Index of the climbing trial with the highest cumulative reward (earliest on a tie)."""
+    best, reward = None, -math.inf
+    for record in trials:
+        if record["climbed"] and record["cumulative_reward"] > reward:
+            best, reward = record["trial"], record["cumulative_reward"]
+    return best
+
+
+def run_campaign(trial: ClimbTrial, n_trials: int, seed: int, log_path: Path,
+                 start_spread: float) -> CampaignSummary:
+    """Run (or finish) a campaign of ``n_trials`` trials, logging each to ``log_path``.
+
+    Args:
+        trial: The trial runner (body, step, sensor, settings).
+        n_trials: Trials in the campaign (>= 1).
+        seed: The campaign's seed.
+        log_path: The log; trials already in it are not run again.
+        start_spread: Half-width of the start positions' range, m (>= 0).
+
+    Returns:
+        The summary of the whole log.
+
+    Raises:
+        ValueError: On bad arguments, or a log longer than ``n_trials`` or out of order.
+    """
+    if not (isinstance(n_trials, int) and n_trials >= 1):
+        raise ValueError(f"n_trials = {n_trials!r}: expected an integer >= 1")
+    if not (math.isfinite(start_spread) and start_spread >= 0):
+        raise ValueError(f"start_spread = {start_spread!r}: expected a distance >= 0 m")
+    trials = read_log(log_path)
+    if len(trials) > n_trials:
+        raise ValueError(f"{log_path}: holds {len(trials)} trials, more than n_trials = "
+                         f"{n_trials}")
+    _drop_partial_line(log_path, len(trials))
+    children = np.random.SeedSequence(seed).spawn(n_trials)
+    ran = 0
+    with log_path.open("a") as log:
+        for index in range(len(trials), n_trials):
+            rng = np.random.default_rng(children[index])
+            offset = float(rng.uniform(-start_spread, start_spread))
+            record = trial_record(index, offset, trial.run(rng, start_offset=offset))
+            log.write(json.dumps(record) + "\n")
+            log.flush()
+            os.fsync(log.fileno())
+            trials.append(record)
+            ran += 1
+    return CampaignSummary(trials, ran, best_climb(trials))
+
+
+def _drop_partial_line(path: Path, complete: int) -> None:
+    """Cut a log back to its first ``complete`` lines (drops a line a kill cut short)."""
+    if not path.exists():
+        return
+    lines = path.read_text().splitlines(keepends=True)
+    if len(lines) > complete or (lines and not lines[-1].endswith("\n")):
+        path.write_text("".join(line if line.endswith("\n") else line + "\n"
+                                for line in lines[:complete]))
