@@ -47,7 +47,7 @@ def test_values_land_in_the_walkers_bias_and_gain_for_both_legs_and_phases():
     bias, gain = motor_profile(0.2, 0.4, 0.3)
     apply_parameters((FRONT_COXA_BIAS, HIND_TIBIA_GAIN), np.array([0.25, 0.1]), bias, gain)
     assert (bias[[0, 3], 0, :] == 0.25).all() and (bias[[1, 2, 4, 5], 0, :] == 0.0).all()
-    assert (gain[[2, 5], 2, :] == 0.1).all()
+    assert (gain[[2, 5], 2, :] == 0.1).all()  # default: both step phases
     np.testing.assert_array_equal(
         parameter_values((FRONT_COXA_BIAS, HIND_TIBIA_GAIN), bias, gain), [0.25, 0.1])
 

@@ -2,6 +2,7 @@
 
 from locomotor.experiments import (
     climb_learn,
+    climb_test,
     hexapod_cpg,
     mb_readout,
     sns_joint,
@@ -98,5 +99,14 @@ register(
         "over a campaign of trials on one step, logged and resumable",
         default_config=climb_learn.ClimbLearnConfig(),
         run=climb_learn.run,
+    )
+)
+register(
+    Experiment(
+        id="climb-test-v1",
+        description="The fly climbs a step with a learned memory (memory=DIR) or unadapted "
+        "(memory=none): randomised trials, success rate, COM and leg-tip trajectories",
+        default_config=climb_test.ClimbTestConfig(),
+        run=climb_test.run,
     )
 )

@@ -32,41 +32,34 @@ from locomotor.experiments.registry import RunOptions
 from locomotor.learn.campaign import run_campaign
 from locomotor.learn.climb_trial import ClimbTrial, TrialConfig
 from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase, ClimbSensor, StepEdge
+from locomotor.learn.memory import ClimbExample, ClimbMemory, load_memory, train_memory
 
 
 @dataclass(frozen=True)
-class ClimbLearnConfig:
-    """Config of ``climb-learn-v1``.
+class ClimbSetup:
+    """The step, the starts and the attempts, shared by the climbing experiments.
 
     Attributes:
         step_height: Step height, m (the paper's 0.9 mm; 1.4 mm is its second height).
-        trials: Trials in the campaign.
         step_distance: Nominal distance of the step's edge ahead of the start, m.
         start_spread: Start positions vary uniformly within this of the nominal one, m.
         approach_distance: Front feet this near the edge end the approach, m.
         com_margin: The centre of mass this far past the edge ends phase 2, m.
         attempt_cycles: Step cycles each attempt has to reach its phase's event.
         transition_cycles: Step cycles a parameter move takes.
-        max_events: Events after which a trial times out.
     """
 
     step_height: float = 0.9e-3
-    trials: int = 20
     step_distance: float = 11e-3
     start_spread: float = 1.6e-3
     approach_distance: float = 0.8e-3
     com_margin: float = 1e-4
     attempt_cycles: float = 8.0
     transition_cycles: float = 0.5
-    max_events: int = 15
 
     def __post_init__(self) -> None:
         positive_fields(self, ("step_height", "step_distance", "approach_distance",
                                "com_margin", "attempt_cycles", "transition_cycles"))
-        for name in ("trials", "max_events"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 1):
-                raise ConfigError(f"{name} = {value!r}: expected an integer >= 1")
         if not (math.isfinite(self.start_spread) and 0 <= self.start_spread
                 < self.step_distance - self.approach_distance):
             raise ConfigError(
@@ -76,7 +69,41 @@ class ClimbLearnConfig:
             )
 
 
-def build_trial(config: ClimbLearnConfig) -> ClimbTrial:
+def _count(config: object, *names: str) -> None:
+    for name in names:
+        value = getattr(config, name)
+        if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+            raise ConfigError(f"{name} = {value!r}: expected an integer >= 1")
+
+
+@dataclass(frozen=True)
+class ClimbLearnConfig(ClimbSetup):
+    """Config of ``climb-learn-v1`` (the step and attempts: :class:`ClimbSetup`).
+
+    Attributes:
+        trials: Trials in the campaign.
+        max_events: Events after which a trial times out (the paper's 15).
+        extend_memory: Folder of an earlier memory (``memory/`` of another campaign) whose
+            climbs are learned together with this campaign's best; empty: none.
+        memory_epochs: Training epochs of the memory.
+    """
+
+    trials: int = 20
+    max_events: int = 15
+    extend_memory: str = ""
+    memory_epochs: int = 400
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _count(self, "trials", "max_events", "memory_epochs")
+        if self.extend_memory:
+            try:
+                load_memory(Path(self.extend_memory))
+            except ValueError as error:
+                raise ConfigError(f"extend_memory: {error}") from None
+
+
+def build_trial(config: ClimbSetup, max_events: int, retest: bool = True) -> ClimbTrial:
     """The fly's CPG walker facing the config's step, with the climbing sensor."""
     prepared = prepare(HexapodCpgStepConfig(duration=2.0, step_height=config.step_height,
                                             step_distance=config.step_distance))
@@ -87,7 +114,7 @@ def build_trial(config: ClimbLearnConfig) -> ClimbTrial:
     settings = TrialConfig(period_s=prepared.config.period_s,  # type: ignore[arg-type]
                            attempt_cycles=config.attempt_cycles,
                            transition_cycles=config.transition_cycles,
-                           max_events=config.max_events)
+                           max_events=max_events, retest=retest)
     return ClimbTrial(loop, sensor, settings)
 
 
@@ -134,8 +161,8 @@ def campaign_metrics(config: ClimbLearnConfig, trials: list[dict[str, Any]], bes
 
 
 def write_plots(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: int | None,
-                out_dir: Path) -> list[str]:
-    """Reward distribution per trial (fig. 9b) and the best climb's parameter moves (fig. 10)."""
+                out_dir: Path, memory: ClimbMemory | None = None) -> list[str]:
+    """Reward distribution per trial (fig. 9b); the best climb's moves vs the memory's (fig. 10)."""
     import matplotlib.pyplot as plt
 
     figure, ax = plt.subplots(figsize=(8, 4))
@@ -156,27 +183,46 @@ def write_plots(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: in
     if best is None:
         return names
     figure, axes = plt.subplots(1, 3, figsize=(12, 3.5))
-    s = np.linspace(0.0, 1.0, 50)
+    s = np.linspace(0.0, 1.0, 100)
+    moves = memory.moves(config.step_height) if memory is not None else None
+    column = 0
     for ax, (phase, params) in zip(axes, CLIMB_PARAMETERS.items(), strict=True):
         for i, p in enumerate(params):
             value = trials[best]["accepted"][str(int(phase))][i]
-            ax.plot(s * config.transition_cycles, value * 0.5 * (1 - np.cos(np.pi * s)),
-                    label=p.name)
+            line, = ax.plot(s, value * 0.5 * (1 - np.cos(np.pi * s)), label=p.name)
+            if moves is not None:
+                ax.plot(s, moves[:, column], ":", color=line.get_color())
+            column += 1
         ax.set_title(f"phase {int(phase)}")
-        ax.set_xlabel("step cycles into the phase")
+        ax.set_xlabel("share of the move (RFG: solid; memory: dotted)")
         ax.legend(fontsize=7)
-    axes[0].set_ylabel("move from the walking value to (rad)")
+    axes[0].set_ylabel("parameter value (rad)")
     figure.tight_layout()
     figure.savefig(out_dir / "best_profiles.png", dpi=90)
     plt.close(figure)
     return [*names, "best_profiles.png"]
 
 
+def learn_memory(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: int | None,
+                 seed: int) -> ClimbMemory | None:
+    """Train a memory on the best climb (and the extended memory's climbs); None if none."""
+    examples = list(load_memory(Path(config.extend_memory)).examples) if config.extend_memory \
+        else []
+    if best is not None:
+        accepted = trials[best]["accepted"]
+        values = tuple(v for phase in CLIMB_PARAMETERS for v in accepted[str(int(phase))])
+        examples = [e for e in examples if e.height != config.step_height]
+        examples.append(ClimbExample(config.step_height, values))
+    if not examples:
+        return None
+    return train_memory(sorted(examples, key=lambda e: e.height), seed, config.memory_epochs)
+
+
 def run(config: ClimbLearnConfig, options: RunOptions) -> dict[str, Any]:
-    """Run (or resume) ``climb-learn-v1``."""
+    """Run (or resume) ``climb-learn-v1``; learns the best climb into ``memory/``."""
     from locomotor.experiments.output import finish_run
 
-    trial = build_trial(config)
+    trial = build_trial(config, config.max_events)
     out_dir = Path(options.out_dir)
     _check_resume(out_dir, config, options.seed)
     out_dir = start_run(out_dir, config, options.seed)
@@ -185,5 +231,19 @@ def run(config: ClimbLearnConfig, options: RunOptions) -> dict[str, Any]:
                            config.start_spread)
     wall = time.perf_counter() - started
     metrics = campaign_metrics(config, summary.trials, summary.best, summary.ran, wall)
-    write_plots(config, summary.trials, summary.best, out_dir)
+    memory = learn_memory(config, summary.trials, summary.best, options.seed)
+    metrics["memory"] = None
+    if memory is not None:
+        memory.save(out_dir / "memory")
+        metrics["memory"] = json_clean({
+            "folder": "memory",
+            "heights_m": [e.height for e in memory.examples],
+            "mse_first_epoch": float(memory.mse[0]),
+            "mse_last_epoch": float(memory.mse[-1]),
+            "values_at_this_height": {
+                p.name: float(v) for params, values in
+                zip(CLIMB_PARAMETERS.values(), memory.values(config.step_height).values(),
+                    strict=True) for p, v in zip(params, values, strict=True)},
+        })
+    write_plots(config, summary.trials, summary.best, out_dir, memory)
     return finish_run(out_dir, metrics, None, [])

@@ -152,13 +152,16 @@ class ClimbTrial:
         self._qpos = index.joint_qpos
 
     def run(self, rng: np.random.Generator, choose: Chooser | None = None,
-            start_offset: float = 0.0) -> TrialResult:
+            start_offset: float = 0.0,
+            on_step: Callable[[mujoco.MjData, ClimbPhase], None] | None = None) -> TrialResult:
         """One trial from a reset drawn from ``rng``.
 
         Args:
             rng: The trial's generator (the CPG's initial state, then the RFG's draws).
             choose: Picks each attempt's target values; default the RFG's random draw.
             start_offset: Start position along the walking direction, m (+ nearer the step).
+            on_step: Called after every control step with the data and the phase (e.g. to
+                record trajectories); re-runs after a restore are reported too.
 
         Returns:
             The trial's events and outcome.
@@ -205,6 +208,8 @@ class ClimbTrial:
                 result.unstable = str(unstable)
                 break
             t = data.time
+            if on_step is not None:
+                on_step(data, phase)
             if returning is not None:
                 apply_parameters(returning.parameters, returning.value(t), walker.bias,
                                  walker.gain)

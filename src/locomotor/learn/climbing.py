@@ -49,7 +49,9 @@ def _bias(name: str, legs: tuple[str, ...], joint: str, limit: float) -> MotorPa
 
 
 def _gain(name: str, legs: tuple[str, ...], joint: str, high: float) -> MotorParameter:
-    return MotorParameter(name, legs, joint, "gain", 0.0, high)
+    # The walker moves the CTr and FTi only in swing (lift, fold): their gains act there.
+    phases = (0, 1) if joint == "ThC" else (1,)
+    return MotorParameter(name, legs, joint, "gain", 0.0, high, phases)
 
 
 # Bounds: biases within +-0.6 rad of the walking posture, gains up to 0.8 rad (the joints'

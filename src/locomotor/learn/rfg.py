@@ -39,6 +39,9 @@ class MotorParameter:
         kind: ``"bias"`` (command offset) or ``"gain"`` (command amplitude), rad.
         low: Lowest value the RFG may draw, rad.
         high: Highest value, rad (> low).
+        step_phases: Step phases it sets (0 stance, 1 swing): both for a joint that moves
+            in both, swing only for one the walker moves only in swing (the CTr's lift and
+            the FTi's fold).
     """
 
     name: str
@@ -47,6 +50,7 @@ class MotorParameter:
     kind: str
     low: float
     high: float
+    step_phases: tuple[int, ...] = (0, 1)
     _legs: tuple[int, ...] = field(init=False, repr=False, compare=False)
     _joint: int = field(init=False, repr=False, compare=False)
 
@@ -62,6 +66,9 @@ class MotorParameter:
             raise ValueError(
                 f"{self.name}: low, high = {self.low!r}, {self.high!r}: expected finite low < high"
             )
+        if not self.step_phases or not set(self.step_phases) <= {0, 1}:
+            raise ValueError(f"{self.name}: step_phases = {self.step_phases!r}: expected "
+                             f"phases among 0 (stance) and 1 (swing)")
         if self.kind == "gain" and self.low < 0:
             raise ValueError(f"{self.name}: low = {self.low!r}: expected a gain >= 0")
         object.__setattr__(self, "_legs", tuple(LEG_NAMES.index(leg) for leg in self.legs))
@@ -72,18 +79,23 @@ def parameter_values(parameters: tuple[MotorParameter, ...], bias: np.ndarray,
                      gain: np.ndarray) -> np.ndarray:
     """(n,) current value of each parameter in (6, 3, 2) ``bias`` / ``gain`` arrays.
 
-    A parameter's value is read from its first leg's stance phase (they are set alike).
+    A parameter's value is read from its first leg and step phase (they are set alike).
     """
     source = {"bias": bias, "gain": gain}
-    return np.array([source[p.kind][p._legs[0], p._joint, 0] for p in parameters])
+    return np.array([source[p.kind][p._legs[0], p._joint, p.step_phases[0]]
+                     for p in parameters])
 
 
 def apply_parameters(parameters: tuple[MotorParameter, ...], values: np.ndarray,
                      bias: np.ndarray, gain: np.ndarray) -> None:
-    """Write ``values`` (n,) into ``bias`` / ``gain`` (6, 3, 2) in place, both step phases."""
+    """Write ``values`` (n,) into ``bias`` / ``gain`` (6, 3, 2) in place.
+
+    Each value goes to its parameter's legs and step phases.
+    """
     target = {"bias": bias, "gain": gain}
     for p, value in zip(parameters, values, strict=True):
-        target[p.kind][list(p._legs), p._joint, :] = value
+        for step_phase in p.step_phases:
+            target[p.kind][list(p._legs), p._joint, step_phase] = value
 
 
 class RandomFunctionGenerator:
