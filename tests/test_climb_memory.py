@@ -79,3 +79,21 @@ def test_climb_test_runs_the_baseline_and_a_memory(memory, tmp_path):
             used = metrics["values_used"]
             assert used["front_coxa_bias"] == pytest.approx(
                 memory.values(0.9e-3)[min(CLIMB_PARAMETERS)][0])
+
+
+def test_climb_stairs_runs_with_a_memory_and_needs_one(memory, tmp_path):
+    from locomotor.experiments import climb_stairs
+
+    folder = memory.save(tmp_path / "memory")
+    metrics = climb_stairs.run(
+        climb_stairs.ClimbStairsConfig(memory=str(folder), trials=1, attempt_cycles=2.0),
+        RunOptions(out_dir=tmp_path / "stairs", seed=0, progress=False))
+    assert metrics["trials"] == 1 and len(metrics["stairs_climbed_per_trial"]) == 1
+    assert metrics["climbed_per_stair"][0] >= metrics["climbed_per_stair"][-1]
+    assert (tmp_path / "stairs" / "trajectories.png").exists()
+    with pytest.raises(ConfigError, match="expected the memory folder"):
+        climb_stairs.run(climb_stairs.ClimbStairsConfig(),
+                         RunOptions(out_dir=tmp_path / "none", progress=False))
+    assert not (tmp_path / "none").exists()  # refused before anything was written
+    with pytest.raises(ConfigError, match="heights"):
+        climb_stairs.ClimbStairsConfig(heights=(1e-3, -1e-3))

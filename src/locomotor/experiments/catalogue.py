@@ -2,6 +2,7 @@
 
 from locomotor.experiments import (
     climb_learn,
+    climb_stairs,
     climb_test,
     hexapod_cpg,
     mb_readout,
@@ -108,5 +109,14 @@ register(
         "(memory=none): randomised trials, success rate, COM and leg-tip trajectories",
         default_config=climb_test.ClimbTestConfig(),
         run=climb_test.run,
+    )
+)
+register(
+    Experiment(
+        id="climb-stairs-v1",
+        description="The fly climbs stairs of 1.3, 1.1 and 0.9 mm with a learned memory "
+        "(memory=DIR): randomised trials, stairs climbed, trajectories",
+        default_config=climb_stairs.ClimbStairsConfig(),
+        run=climb_stairs.run,
     )
 )

@@ -153,7 +153,8 @@ class ClimbTrial:
 
     def run(self, rng: np.random.Generator, choose: Chooser | None = None,
             start_offset: float = 0.0,
-            on_step: Callable[[mujoco.MjData, ClimbPhase], None] | None = None) -> TrialResult:
+            on_step: Callable[[mujoco.MjData, ClimbPhase], None] | None = None,
+            reset: bool = True) -> TrialResult:
         """One trial from a reset drawn from ``rng``.
 
         Args:
@@ -162,15 +163,18 @@ class ClimbTrial:
             start_offset: Start position along the walking direction, m (+ nearer the step).
             on_step: Called after every control step with the data and the phase (e.g. to
                 record trajectories); re-runs after a restore are reported too.
+            reset: Start from a reset (default); False goes on from where the body and the
+                CPG are (the next stair of a flight: ``start_offset`` is then ignored).
 
         Returns:
             The trial's events and outcome.
         """
         loop, walker, cfg = self.loop, self.walker, self.config
         model, data = loop.model, loop.data
-        loop.reset(rng)
-        data.qpos[loop.index.root_qpos] += start_offset / loop.units.length
-        mujoco.mj_forward(model, data)
+        if reset:
+            loop.reset(rng)
+            data.qpos[loop.index.root_qpos] += start_offset / loop.units.length
+            mujoco.mj_forward(model, data)
         choose = choose or (lambda phase, rfg: rfg.draw(data.time, rfg.start))
         result = TrialResult()
         phase = ClimbPhase.APPROACH
@@ -199,7 +203,7 @@ class ClimbTrial:
             return target
 
         total = 0
-        approach_limit = cfg.approach_s
+        approach_limit = data.time + cfg.approach_s
         target = np.zeros(0)
         while True:
             unstable = self._control_step()
