@@ -81,6 +81,17 @@ def test_a_cut_line_is_dropped_and_rerun(straight, tmp_path):
     assert metrics["trials_run_this_call"] == 2 and _log(out) == _log(straight[0])
 
 
+def test_a_campaign_is_extended_by_more_trials_and_not_cut_short(straight, tmp_path):
+    out = tmp_path / "extended"
+    two = {**SHORT, "trials": 2}
+    climb_learn.run(climb_learn.ClimbLearnConfig(**two), RunOptions(out_dir=out, seed=4))
+    metrics = climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
+                              RunOptions(out_dir=out, seed=4, progress=False))
+    assert metrics["trials_run_this_call"] == 1 and _log(out) == _log(straight[0])
+    with pytest.raises(ConfigError, match="holds 3 trials already"):
+        climb_learn.run(climb_learn.ClimbLearnConfig(**two), RunOptions(out_dir=out, seed=4))
+
+
 def test_another_config_or_seed_is_not_added_to_a_log(straight):
     out, _ = straight
     with pytest.raises(ConfigError, match="holds a campaign of another config or seed"):

@@ -29,7 +29,7 @@ from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
 from locomotor.experiments.hexapod_cpg import HexapodCpgStepConfig, prepare
 from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
-from locomotor.learn.campaign import run_campaign
+from locomotor.learn.campaign import read_log, run_campaign
 from locomotor.learn.climb_trial import ClimbTrial, TrialConfig
 from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase, ClimbSensor, StepEdge
 from locomotor.learn.memory import ClimbExample, ClimbMemory, load_memory, train_memory
@@ -119,11 +119,21 @@ def build_trial(config: ClimbSetup, max_events: int, retest: bool = True) -> Cli
 
 
 def _check_resume(out_dir: Path, config: ClimbLearnConfig, seed: int) -> None:
-    """Refuse to add to a log written under another config or seed."""
+    """Refuse to add to a log written under another config or seed.
+
+    Only ``trials`` may differ: trial ``i`` does not depend on how many there are, so a
+    campaign can be extended by more trials.
+    """
     saved = out_dir / "config.json"
     if (out_dir / "trials.jsonl").exists() and saved.exists():
         before = json.loads(saved.read_text())
         now = json.loads(json.dumps({"config": to_jsonable(config), "seed": seed}))
+        before["config"].pop("trials", None)
+        now["config"].pop("trials", None)
+        logged = len(read_log(out_dir / "trials.jsonl"))
+        if logged > config.trials:
+            raise ConfigError(f"trials = {config.trials!r}: the log in {str(out_dir)!r} holds "
+                              f"{logged} trials already; expected trials >= {logged}")
         if before != now:
             raise ConfigError(
                 f"out_dir = {str(out_dir)!r}: holds a campaign of another config or seed "
