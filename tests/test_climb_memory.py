@@ -74,7 +74,7 @@ def test_climb_test_runs_the_baseline_and_a_memory(memory, tmp_path):
         assert metrics["trials"] == 2 and 0 <= metrics["climbs"] <= 2
         lines = (out / "trials.jsonl").read_text().splitlines()
         assert [json.loads(line)["trial"] for line in lines] == [0, 1]
-        assert (out / "trajectories.png").exists()
+        assert (out / "trajectories.png").exists() and (out / "joint_traces.png").exists()
         if value != "none":
             used = metrics["values_used"]
             assert used["front_coxa_bias"] == pytest.approx(

@@ -7,9 +7,10 @@ keeps its walking parameters in every phase. Each of ``trials`` trials starts fr
 position and a random CPG state (child ``i`` of ``numpy.random.SeedSequence(seed)``).
 
 Outputs: ``config.json``, ``metrics.json`` (climbs out of trials, per trial how far it got,
-the values used), ``trials.jsonl`` and ``trajectories.png`` (the centre of mass and the leg
+the values used), ``trials.jsonl``, ``trajectories.png`` (the centre of mass and the leg
 tips of the first climbing trial, or of the first trial, the paper's fig. 11, with a marker
-where each phase ends).
+where each phase ends) and ``joint_traces.png`` (its left legs' joints, each phase shaded,
+fig. 8).
 """
 
 from __future__ import annotations
@@ -86,7 +87,8 @@ def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:
         def on_step(data: mujoco.MjData, phase: ClimbPhase, trace=trace) -> None:
             feet = [sensor.foot_position(data, leg) for leg in LEG_NAMES]
             com = data.subtree_com[trial.loop.index.root_body] * trial.loop.units.length
-            trace.append(np.concatenate([[data.time, phase], com, *feet]))
+            joints = data.qpos[trial.loop.index.joint_qpos]
+            trace.append(np.concatenate([[data.time, phase], com, *feet, joints]))
 
         result = trial.run(rng, choose, offset, on_step)
         records.append(trial_record(index, offset, result))
@@ -125,4 +127,33 @@ def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:
     figure.tight_layout()
     figure.savefig(out_dir / "trajectories.png", dpi=90)
     plt.close(figure)
+    _plot_joint_traces(data, shown, out_dir / "joint_traces.png")
     return finish_run(out_dir, metrics, None, [])
+
+
+def _plot_joint_traces(data: np.ndarray, shown: int, path: Path) -> None:
+    """Left legs' joint angles through the climb, each phase shaded (the paper's fig. 8)."""
+    import matplotlib.pyplot as plt
+
+    first_joint = 5 + 3 * len(LEG_NAMES)
+    t, phase = data[:, 0] - data[0, 0], data[:, 1]
+    figure, axes = plt.subplots(3, 3, figsize=(12, 7), sharex=True)
+    colours = {1: "tab:blue", 2: "tab:orange", 3: "tab:green"}
+    for column, leg in enumerate(("L1", "L2", "L3")):
+        for row, joint in enumerate(("ThC", "CTr", "FTi")):
+            ax = axes[row, column]
+            ax.plot(t, np.degrees(data[:, first_joint + 3 * LEG_NAMES.index(leg) + row]), "k",
+                    lw=0.8)
+            for number, colour in colours.items():
+                inside = phase == number
+                if inside.any():
+                    ax.axvspan(t[inside][0], t[inside][-1], color=colour, alpha=0.15,
+                               label=f"phase {number}" if (row, column) == (0, 0) else None)
+            ax.set_title(f"{leg} {joint}", fontsize=9)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=7)
+    figure.suptitle(f"trial {shown}: joint angles (deg)")
+    figure.tight_layout()
+    figure.savefig(path, dpi=90)
+    plt.close(figure)
