@@ -36,20 +36,18 @@ from locomotor.learn.memory import ClimbExample, ClimbMemory, load_memory, train
 
 
 @dataclass(frozen=True)
-class ClimbSetup:
-    """The step, the starts and the attempts, shared by the climbing experiments.
+class ClimbApproach:
+    """Where the walker starts and how long each attempt lasts, for every climbing experiment.
 
     Attributes:
-        step_height: Step height, m (the paper's 0.9 mm; 1.4 mm is its second height).
-        step_distance: Nominal distance of the step's edge ahead of the start, m.
+        step_distance: Nominal distance of the (first) step's edge ahead of the start, m.
         start_spread: Start positions vary uniformly within this of the nominal one, m.
-        approach_distance: Front feet this near the edge end the approach, m.
-        com_margin: The centre of mass this far past the edge ends phase 2, m.
+        approach_distance: Front feet this near an edge end its approach, m.
+        com_margin: The centre of mass this far past an edge ends its phase 2, m.
         attempt_cycles: Step cycles each attempt has to reach its phase's event.
         transition_cycles: Step cycles a parameter move takes.
     """
 
-    step_height: float = 0.9e-3
     step_distance: float = 11e-3
     start_spread: float = 1.6e-3
     approach_distance: float = 0.8e-3
@@ -58,8 +56,8 @@ class ClimbSetup:
     transition_cycles: float = 0.5
 
     def __post_init__(self) -> None:
-        positive_fields(self, ("step_height", "step_distance", "approach_distance",
-                               "com_margin", "attempt_cycles", "transition_cycles"))
+        positive_fields(self, ("step_distance", "approach_distance", "com_margin",
+                               "attempt_cycles", "transition_cycles"))
         if not (math.isfinite(self.start_spread) and 0 <= self.start_spread
                 < self.step_distance - self.approach_distance):
             raise ConfigError(
@@ -67,6 +65,27 @@ class ClimbSetup:
                 f"step_distance - approach_distance = "
                 f"{self.step_distance - self.approach_distance!r} m"
             )
+
+    def trial_config(self, period_s: float, max_events: int, retest: bool) -> TrialConfig:
+        """The trial settings of this config for a walker of ``period_s``."""
+        return TrialConfig(period_s=period_s, attempt_cycles=self.attempt_cycles,
+                           transition_cycles=self.transition_cycles, max_events=max_events,
+                           retest=retest)
+
+
+@dataclass(frozen=True)
+class ClimbSetup(ClimbApproach):
+    """One step to climb (the starts and attempts: :class:`ClimbApproach`).
+
+    Attributes:
+        step_height: Step height, m (the paper's 0.9 mm; 1.4 mm is its second height).
+    """
+
+    step_height: float = 0.9e-3
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        positive_fields(self, ("step_height",))
 
 
 def _count(config: object, *names: str) -> None:
@@ -111,10 +130,8 @@ def build_trial(config: ClimbSetup, max_events: int, retest: bool = True) -> Cli
     edge = StepEdge(config.step_distance, config.step_height, config.approach_distance,
                     config.com_margin)
     sensor = ClimbSensor(loop.model, loop.index, loop.units, edge)
-    settings = TrialConfig(period_s=prepared.config.period_s,  # type: ignore[arg-type]
-                           attempt_cycles=config.attempt_cycles,
-                           transition_cycles=config.transition_cycles,
-                           max_events=max_events, retest=retest)
+    settings = config.trial_config(prepared.config.period_s, max_events,  # type: ignore[arg-type]
+                                   retest)
     return ClimbTrial(loop, sensor, settings)
 
 

@@ -8,8 +8,8 @@ flight when the hind feet stand on the last stair. Each of ``trials`` trials sta
 random position and CPG state (child ``i`` of ``numpy.random.SeedSequence(seed)``).
 
 Outputs: ``config.json``, ``metrics.json`` (flights climbed out of trials, stairs climbed per
-trial, per stair how often it was climbed) and ``trajectories.png`` (centre of mass and leg
-tips of the first climbing trial, or of the first trial).
+trial, per stair how often it was climbed), ``trajectories.png`` (centre of mass and leg
+tips of the first climbing trial, or of the first trial) and ``joint_traces.png``.
 """
 
 from __future__ import annotations
@@ -20,19 +20,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from locomotor.bodies.hexapod import preset
-from locomotor.bodies.legs import LEG_NAMES
 from locomotor.experiments.checks import positive_fields
-from locomotor.experiments.climb_learn import _count
+from locomotor.experiments.climb_learn import ClimbApproach, _count
+from locomotor.experiments.climb_plots import plot_joint_traces, plot_trajectories, trace_recorder
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.hexapod_cpg import HexapodCpgConfig, build_walker
 from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
-from locomotor.learn.climb_trial import ClimbTrial, TrialConfig
-from locomotor.learn.climbing import ClimbPhase, ClimbSensor, StepEdge
+from locomotor.learn.climb_trial import ClimbTrial
+from locomotor.learn.climbing import ClimbSensor, StepEdge
 from locomotor.learn.memory import load_memory
 from locomotor.sim.loop import hexapod_loop
 from locomotor.sim.model import build_hexapod_model
@@ -40,44 +39,28 @@ from locomotor.worlds.terrain import StairsWorld
 
 
 @dataclass(frozen=True)
-class ClimbStairsConfig:
-    """Config of ``climb-stairs-v1``.
+class ClimbStairsConfig(ClimbApproach):
+    """Config of ``climb-stairs-v1`` (the starts and attempts: :class:`ClimbApproach`).
 
     Attributes:
         memory: Folder of a learned memory (required).
         heights: Riser heights, first to last, m (the paper's 1.3, 1.1, 0.9 mm).
         tread: Distance from one edge to the next, m.
-        step_distance: Nominal distance of the first edge ahead of the start, m.
-        start_spread: Start positions vary uniformly within this of the nominal one, m.
-        approach_distance: Front feet this near an edge end its approach, m.
-        com_margin: The centre of mass this far past an edge ends its phase 2, m.
-        attempt_cycles: Step cycles each phase has to reach its event.
-        transition_cycles: Step cycles a parameter move takes.
         trials: Randomised trials.
     """
 
     memory: str = ""
     heights: tuple[float, ...] = (1.3e-3, 1.1e-3, 0.9e-3)
     tread: float = 12e-3
-    step_distance: float = 11e-3
-    start_spread: float = 1.6e-3
-    approach_distance: float = 0.8e-3
-    com_margin: float = 1e-4
-    attempt_cycles: float = 8.0
-    transition_cycles: float = 0.5
     trials: int = 20
 
     def __post_init__(self) -> None:
-        positive_fields(self, ("tread", "step_distance", "approach_distance", "com_margin",
-                               "attempt_cycles", "transition_cycles"))
+        super().__post_init__()
+        positive_fields(self, ("tread",))
         _count(self, "trials")
         if not self.heights or not all(isinstance(h, int | float) and math.isfinite(h) and h > 0
                                        for h in self.heights):
             raise ConfigError(f"heights = {self.heights!r}: expected riser heights > 0 m")
-        if not (math.isfinite(self.start_spread)
-                and 0 <= self.start_spread < self.step_distance - self.approach_distance):
-            raise ConfigError(f"start_spread = {self.start_spread!r}: expected >= 0 and less "
-                              f"than step_distance - approach_distance")
         if not self.memory:
             return  # checked by run(): the default config has no memory yet
         try:
@@ -90,8 +73,6 @@ class ClimbStairsConfig:
 
 def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
     """Run ``climb-stairs-v1``."""
-    import matplotlib.pyplot as plt
-
     from locomotor.experiments.output import finish_run
 
     if not config.memory:
@@ -111,10 +92,7 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
                            StepEdge(config.step_distance + k * config.tread, float(level),
                                     config.approach_distance, config.com_margin))
                for k, level in enumerate(levels)]
-    settings = TrialConfig(period_s=walker_config.period_s,  # type: ignore[arg-type]
-                           attempt_cycles=config.attempt_cycles,
-                           transition_cycles=config.transition_cycles, max_events=3,
-                           retest=False)
+    settings = config.trial_config(walker_config.period_s, 3, False)  # type: ignore[arg-type]
     trial = ClimbTrial(loop, sensors[0], settings)
     proposals = [memory.values(h) for h in config.heights]
     out_dir = start_run(options.out_dir, config, options.seed)
@@ -123,23 +101,17 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
     for child in np.random.SeedSequence(options.seed).spawn(config.trials):
         rng = np.random.default_rng(child)
         offset = float(rng.uniform(-config.start_spread, config.start_spread))
-        trace: list[np.ndarray] = []
+        rows: list[np.ndarray] = []
         climbed = 0
         for k, sensor in enumerate(sensors):
             trial.sensor = sensor
-
-            def on_step(data: mujoco.MjData, phase: ClimbPhase, k=k, trace=trace) -> None:
-                feet = [sensors[0].foot_position(data, leg) for leg in LEG_NAMES]
-                com = data.subtree_com[loop.index.root_body] * loop.units.length
-                trace.append(np.concatenate([[data.time, 4 * k + phase], com, *feet]))
-
             result = trial.run(rng, lambda phase, rfg, k=k: proposals[k][phase], offset,
-                               on_step, reset=(k == 0))
+                               trace_recorder(trial, rows, 4 * k), reset=(k == 0))
             if not result.climbed:
                 break
             climbed += 1
         stairs_climbed.append(climbed)
-        traces.append(np.array(trace))
+        traces.append(np.array(rows))
     wall = time.perf_counter() - started
     n = len(config.heights)
     metrics = json_clean({
@@ -152,24 +124,14 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
         "wall_seconds": wall,
     })
     shown = next((i for i, c in enumerate(stairs_climbed) if c == n), 0)
-    data = traces[shown]
-    figure, ax = plt.subplots(figsize=(10, 4))
-    ax.plot(data[:, 2] * 1e3, data[:, 4] * 1e3, "k", lw=2, label="centre of mass")
-    for leg, name in enumerate(LEG_NAMES):
-        ax.plot(data[:, 5 + 3 * leg] * 1e3, data[:, 7 + 3 * leg] * 1e3, lw=0.8, label=name)
     edges = [config.step_distance + k * config.tread for k in range(n)]
     xs, zs = [edges[0] - 3e-3], [0.0]
     for edge, low, high in zip(edges, np.r_[0.0, levels[:-1]], levels, strict=True):
         xs += [edge, edge]
-        zs += [low, high]
+        zs += [float(low), float(high)]
     xs.append(edges[-1] + config.tread)
-    zs.append(levels[-1])
-    ax.plot(np.array(xs) * 1e3, np.array(zs) * 1e3, color="0.5")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("z (mm)")
-    ax.set_title(f"trial {shown}: {stairs_climbed[shown]} of {n} stairs")
-    ax.legend(fontsize=7, ncol=3)
-    figure.tight_layout()
-    figure.savefig(out_dir / "trajectories.png", dpi=90)
-    plt.close(figure)
+    zs.append(float(levels[-1]))
+    title = f"trial {shown}: {stairs_climbed[shown]} of {n} stairs"
+    plot_trajectories(traces[shown], xs, zs, title, out_dir / "trajectories.png")
+    plot_joint_traces(traces[shown], title, out_dir / "joint_traces.png")
     return finish_run(out_dir, metrics, None, [])

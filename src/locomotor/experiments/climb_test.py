@@ -21,11 +21,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import mujoco
 import numpy as np
 
-from locomotor.bodies.legs import LEG_NAMES
 from locomotor.experiments.climb_learn import ClimbSetup, _count, build_trial
+from locomotor.experiments.climb_plots import plot_joint_traces, plot_trajectories, trace_recorder
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
@@ -63,8 +62,6 @@ class ClimbTestConfig(ClimbSetup):
 
 def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:
     """Run ``climb-test-v1``."""
-    import matplotlib.pyplot as plt
-
     from locomotor.experiments.output import finish_run
 
     memory = config.load()
@@ -76,23 +73,16 @@ def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:
         # The memory's values; without one, the walking values (no change at all).
         return proposals[phase] if proposals is not None else rfg.start
 
-    sensor, records, traces = trial.sensor, [], []
+    records, traces = [], []
     started = time.perf_counter()
     children = np.random.SeedSequence(options.seed).spawn(config.trials)
     for index, child in enumerate(children):
         rng = np.random.default_rng(child)
         offset = float(rng.uniform(-config.start_spread, config.start_spread))
-        trace: list[np.ndarray] = []
-
-        def on_step(data: mujoco.MjData, phase: ClimbPhase, trace=trace) -> None:
-            feet = [sensor.foot_position(data, leg) for leg in LEG_NAMES]
-            com = data.subtree_com[trial.loop.index.root_body] * trial.loop.units.length
-            joints = data.qpos[trial.loop.index.joint_qpos]
-            trace.append(np.concatenate([[data.time, phase], com, *feet, joints]))
-
-        result = trial.run(rng, choose, offset, on_step)
+        rows: list[np.ndarray] = []
+        result = trial.run(rng, choose, offset, trace_recorder(trial, rows))
         records.append(trial_record(index, offset, result))
-        traces.append(np.array(trace))
+        traces.append(np.array(rows))
     wall = time.perf_counter() - started
     (out_dir / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
     climbs = sum(r["climbed"] for r in records)
@@ -110,50 +100,9 @@ def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:
         "sim_seconds_total": sum(r["sim_seconds"] for r in records),
     })
     shown = next((i for i, r in enumerate(records) if r["climbed"]), 0)
-    data = traces[shown]
-    figure, ax = plt.subplots(figsize=(9, 4))
-    ax.plot(data[:, 2] * 1e3, data[:, 4] * 1e3, "k", lw=2, label="centre of mass")
-    for leg, name in enumerate(LEG_NAMES):
-        ax.plot(data[:, 5 + 3 * leg] * 1e3, data[:, 7 + 3 * leg] * 1e3, lw=0.8, label=name)
-    ends = np.flatnonzero(np.diff(data[:, 1]) > 0) + 1
-    ax.plot(data[ends, 2] * 1e3, data[ends, 4] * 1e3, "r*", ms=12, label="phase done")
-    edge = config.step_distance
-    ax.plot([edge * 1e3 - 3, edge * 1e3, edge * 1e3, edge * 1e3 + 5],
-            [0, 0, config.step_height * 1e3, config.step_height * 1e3], color="0.5")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("z (mm)")
-    ax.set_title(f"trial {shown}: {'climbed' if records[shown]['climbed'] else 'did not climb'}")
-    ax.legend(fontsize=7, ncol=3)
-    figure.tight_layout()
-    figure.savefig(out_dir / "trajectories.png", dpi=90)
-    plt.close(figure)
-    _plot_joint_traces(data, shown, out_dir / "joint_traces.png")
+    edge, height = config.step_distance, config.step_height
+    title = f"trial {shown}: {'climbed' if records[shown]['climbed'] else 'did not climb'}"
+    plot_trajectories(traces[shown], [edge - 3e-3, edge, edge, edge + 5e-3],
+                      [0.0, 0.0, height, height], title, out_dir / "trajectories.png")
+    plot_joint_traces(traces[shown], title, out_dir / "joint_traces.png")
     return finish_run(out_dir, metrics, None, [])
-
-
-def _plot_joint_traces(data: np.ndarray, shown: int, path: Path) -> None:
-    """Left legs' joint angles through the climb, each phase shaded (the paper's fig. 8)."""
-    import matplotlib.pyplot as plt
-
-    first_joint = 5 + 3 * len(LEG_NAMES)
-    t, phase = data[:, 0] - data[0, 0], data[:, 1]
-    figure, axes = plt.subplots(3, 3, figsize=(12, 7), sharex=True)
-    colours = {1: "tab:blue", 2: "tab:orange", 3: "tab:green"}
-    for column, leg in enumerate(("L1", "L2", "L3")):
-        for row, joint in enumerate(("ThC", "CTr", "FTi")):
-            ax = axes[row, column]
-            ax.plot(t, np.degrees(data[:, first_joint + 3 * LEG_NAMES.index(leg) + row]), "k",
-                    lw=0.8)
-            for number, colour in colours.items():
-                inside = phase == number
-                if inside.any():
-                    ax.axvspan(t[inside][0], t[inside][-1], color=colour, alpha=0.15,
-                               label=f"phase {number}" if (row, column) == (0, 0) else None)
-            ax.set_title(f"{leg} {joint}", fontsize=9)
-    for ax in axes[-1]:
-        ax.set_xlabel("time (s)")
-    axes[0, 0].legend(fontsize=7)
-    figure.suptitle(f"trial {shown}: joint angles (deg)")
-    figure.tight_layout()
-    figure.savefig(path, dpi=90)
-    plt.close(figure)
