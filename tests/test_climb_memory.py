@@ -10,7 +10,7 @@ import pytest
 from locomotor.experiments import climb_test
 from locomotor.experiments.config import ConfigError
 from locomotor.experiments.registry import RunOptions
-from locomotor.learn.climbing import CLIMB_PARAMETERS
+from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase
 from locomotor.learn.memory import ClimbExample, load_memory, train_memory
 
 LOW = ClimbExample(0.9e-3, tuple(np.linspace(-0.3, 0.5, 10)))
@@ -71,7 +71,12 @@ def test_climb_test_runs_the_baseline_and_a_memory(memory, tmp_path):
         metrics = climb_test.run(climb_test.ClimbTestConfig(memory=value, trials=2,
                                                             attempt_cycles=2.0),
                                  RunOptions(out_dir=out, seed=1, progress=False))
-        assert metrics["trials"] == 2 and 0 <= metrics["climbs"] <= 2
+        assert metrics["trials"] == 2
+        # Every trial gets past the approach; unadapted, none gets a foothold.
+        assert all(p >= ClimbPhase.FRONT_LEGS for p in metrics["furthest_phase_per_trial"])
+        if value == "none":
+            assert metrics["climbs"] == 0
+            assert metrics["furthest_phase_per_trial"] == [ClimbPhase.FRONT_LEGS] * 2
         lines = (out / "trials.jsonl").read_text().splitlines()
         assert [json.loads(line)["trial"] for line in lines] == [0, 1]
         assert (out / "trajectories.png").exists() and (out / "joint_traces.png").exists()
@@ -89,7 +94,9 @@ def test_climb_stairs_runs_with_a_memory_and_needs_one(memory, tmp_path):
         climb_stairs.ClimbStairsConfig(memory=str(folder), trials=1, attempt_cycles=2.0),
         RunOptions(out_dir=tmp_path / "stairs", seed=0, progress=False))
     assert metrics["trials"] == 1 and len(metrics["stairs_climbed_per_trial"]) == 1
-    assert metrics["climbed_per_stair"][0] >= metrics["climbed_per_stair"][-1]
+    # The walker reached the first stair and attempted at least its first phase there.
+    assert metrics["stairs_climbed_per_trial"][0] > 0 or \
+        metrics["last_phase_per_trial"][0] >= ClimbPhase.FRONT_LEGS
     assert (tmp_path / "stairs" / "trajectories.png").exists()
     with pytest.raises(ConfigError, match="expected the memory folder"):
         climb_stairs.run(climb_stairs.ClimbStairsConfig(),

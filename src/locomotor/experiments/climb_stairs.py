@@ -8,8 +8,9 @@ flight when the hind feet stand on the last stair. Each of ``trials`` trials sta
 random position and CPG state (child ``i`` of ``numpy.random.SeedSequence(seed)``).
 
 Outputs: ``config.json``, ``metrics.json`` (flights climbed out of trials, stairs climbed per
-trial, per stair how often it was climbed), ``trajectories.png`` (centre of mass and leg
-tips of the first climbing trial, or of the first trial) and ``joint_traces.png``.
+trial, the phase each trial ended in on its last stair, per stair how often it was
+climbed), ``trajectories.png`` (centre of mass and leg tips of the first climbing trial, or
+of the first trial) and ``joint_traces.png``.
 """
 
 from __future__ import annotations
@@ -97,7 +98,7 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
     proposals = [memory.values(h) for h in config.heights]
     out_dir = start_run(options.out_dir, config, options.seed)
     started = time.perf_counter()
-    stairs_climbed, traces = [], []
+    stairs_climbed, stopped, traces = [], [], []
     for child in np.random.SeedSequence(options.seed).spawn(config.trials):
         rng = np.random.default_rng(child)
         offset = float(rng.uniform(-config.start_spread, config.start_spread))
@@ -110,6 +111,7 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
             if not result.climbed:
                 break
             climbed += 1
+        stopped.append(result.reached)
         stairs_climbed.append(climbed)
         traces.append(np.array(rows))
     wall = time.perf_counter() - started
@@ -120,6 +122,7 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
         "trials": config.trials,
         "flights_climbed": sum(c == n for c in stairs_climbed),
         "stairs_climbed_per_trial": stairs_climbed,
+        "last_phase_per_trial": stopped,
         "climbed_per_stair": [sum(c > k for c in stairs_climbed) for k in range(n)],
         "wall_seconds": wall,
     })
