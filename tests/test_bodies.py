@@ -215,6 +215,34 @@ def test_standing_with_zero_commands(hexapod):
     assert abs(data.qpos[index.root_qpos + 3]) > 0.999  # quaternion w: still upright
 
 
+def test_tarsus_returns_passively_without_overshoot(hexapod):
+    """The passive tarsus is a spring and damper: released from a deflection it creeps back
+    to rest within ten of its time constants (damping / stiffness), without swinging past
+    rest. (A servo's reflected rotor inertia on it would make it ring for seconds.)"""
+    model, spec = hexapod.model, hexapod.spec
+    saved_gravity = model.opt.gravity.copy()
+    model.opt.gravity[:] = 0.0
+    try:
+        data = mujoco.MjData(model)
+        root = hexapod.index.root_qpos
+        data.qpos[root + 2] += hexapod.units.len(spec.standing_height)
+        held = data.qpos[root : root + 7].copy()
+        tarsus = hexapod.index.tarsus_qpos
+        data.qpos[tarsus] = 0.05
+        tau = spec.joints.tarsus_damping / spec.joints.tarsus_k
+        angles = []
+        for _ in range(int(round(10.0 * tau / model.opt.timestep))):
+            mujoco.mj_step(model, data)
+            data.qpos[root : root + 7] = held
+            data.qvel[hexapod.index.root_qvel : hexapod.index.root_qvel + 6] = 0.0
+            angles.append(data.qpos[tarsus].copy())
+    finally:
+        model.opt.gravity[:] = saved_gravity
+    angles = np.array(angles)
+    assert np.all(np.abs(angles[-1]) < 0.05 * 0.05), angles[-1]
+    assert angles.min() > -0.01 * 0.05, angles.min()
+
+
 def _suspended_feet(hexapod, joint: str | None, value: float, duration: float = 0.1):
     """Foot positions (world frame, m) after holding ``joint`` of every leg at ``value``
     with the thorax held in the air and gravity off."""

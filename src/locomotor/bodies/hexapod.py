@@ -80,6 +80,10 @@ class JointMechanics:
         range_deg: Symmetric joint range around the rest posture, degrees.
         tarsus_k: Passive tarsus spring stiffness, N m/rad.
         tarsus_damping: Passive tarsus damper, N m s/rad.
+        tarsus_armature: Extra inertia of the passive tarsus joint, kg m^2. The tarsus has
+            no rotor, so it takes none of the servos' reflected inertia; a value above the
+            segment's own inertia only serves numerical stability. ``None``: the actuated
+            joints' armature.
     """
 
     servo_kp: float
@@ -91,6 +95,7 @@ class JointMechanics:
     range_deg: float
     tarsus_k: float
     tarsus_damping: float
+    tarsus_armature: float | None = None
 
 
 @dataclass(frozen=True)
@@ -290,6 +295,7 @@ def drosophibot() -> HexapodSpec:
             range_deg=80.0,
             tarsus_k=20.0,
             tarsus_damping=1.0,
+            tarsus_armature=1e-4,
         ),
         friction=1.0,
         contact_timeconst=4e-3,
@@ -412,7 +418,8 @@ def _leg_body(spec: HexapodSpec, leg: LegGeometry, leg_name: str, side: str, leg
     thc_axis = (0.0, 0.0, -1.0) if side == "L" else (0.0, 0.0, 1.0)
     pitch_axis = (0.0, -1.0, 0.0)  # about -y: positive rotation raises the segment's tip
 
-    def hinge(name: str, axis: tuple[float, float, float], stiffness: float, damping: float):
+    def hinge(name: str, axis: tuple[float, float, float], stiffness: float, damping: float,
+              armature: float):
         return element(
             "joint",
             name=f"{leg_name}_{name}",
@@ -420,28 +427,30 @@ def _leg_body(spec: HexapodSpec, leg: LegGeometry, leg_name: str, side: str, leg
             axis=axis,
             stiffness=u.torque(stiffness),
             damping=u.torque(damping),
-            armature=u.torque(mech.armature),
+            armature=u.torque(armature),
             range=(-limit, limit),
             limited="true",
         )
 
-    # (segment, joint at its base, axis, spring, damper, direction below/above horizontal, length)
+    tarsus_armature = mech.armature if mech.tarsus_armature is None else mech.tarsus_armature
+    # (segment, joint at its base, axis, spring, damper, armature, direction below/above
+    # horizontal, length)
     chain = (
-        ("coxa", "ThC", thc_axis, mech.spring_k, mech.damping,
+        ("coxa", "ThC", thc_axis, mech.spring_k, mech.damping, mech.armature,
          -math.radians(leg.coxa_pitch_deg), leg.coxa),
-        ("femur", "CTr", pitch_axis, mech.spring_k, mech.damping,
+        ("femur", "CTr", pitch_axis, mech.spring_k, mech.damping, mech.armature,
          math.radians(leg.femur_elevation_deg), leg.femur),
-        ("tibia", "FTi", pitch_axis, mech.spring_k, mech.damping,
+        ("tibia", "FTi", pitch_axis, mech.spring_k, mech.damping, mech.armature,
          -_solve_tibia_angle(spec, leg, leg_type), leg.tibia),
-        ("tarsus", "TiTar", pitch_axis, mech.tarsus_k, mech.tarsus_damping,
+        ("tarsus", "TiTar", pitch_axis, mech.tarsus_k, mech.tarsus_damping, tarsus_armature,
          -math.radians(leg.tarsus_pitch_deg), leg.tarsus),
     )
     coxa = parent = None
     pos: tuple[float, ...] = attach
-    for segment, joint, axis, stiffness, damping, direction, length in chain:
+    for segment, joint, axis, stiffness, damping, armature, direction, length in chain:
         body = element("body", name=f"{leg_name}_{segment}", pos=pos,
                        quat=quat if parent is None else None)
-        body.append(hinge(joint, axis, stiffness, damping))
+        body.append(hinge(joint, axis, stiffness, damping, armature))
         end = u.lens((length * math.cos(direction), 0.0, length * math.sin(direction)))
         body.append(_capsule(spec, f"{leg_name}_{segment}_geom", end))
         if parent is None:
