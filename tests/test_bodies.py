@@ -243,6 +243,39 @@ def test_tarsus_returns_passively_without_overshoot(hexapod):
     assert angles.min() > -0.01 * 0.05, angles.min()
 
 
+def test_a_tarsus_yaw_turns_the_foot_forward_on_both_sides():
+    import dataclasses
+
+    from locomotor.bodies.hexapod import drosophibot
+    from locomotor.sim.model import build_hexapod_model
+
+    base = drosophibot()
+    turned = dataclasses.replace(base, legs=tuple(
+        dataclasses.replace(leg, tarsus_yaw_deg=30.0) for leg in base.legs))
+    feet = {}
+    for name, spec in (("base", base), ("turned", turned)):
+        hexapod = build_hexapod_model(spec)
+        data = mujoco.MjData(hexapod.model)
+        mujoco.mj_forward(hexapod.model, data)
+        feet[name] = data.geom_xpos[hexapod.index.foot_geom].copy()
+        if name == "turned":
+            for leg in LEG_NAMES:
+                body = hexapod.model.body(f"{leg}_tarsus").id
+                joint = hexapod.model.joint(f"{leg}_TiTar").id
+                tip = data.geom_xpos[hexapod.model.geom(f"{leg}_foot_geom").id] - data.xpos[body]
+                # The hinge stays perpendicular to the tarsus, so loading still bends it.
+                assert abs(np.dot(data.xaxis[joint], tip)) < 1e-9 * np.linalg.norm(tip)
+    moved = (feet["turned"] - feet["base"]) * base.units.length
+    tarsus = np.array([leg.tarsus for leg in base.legs] * 2)
+    pitch = np.radians([leg.tarsus_pitch_deg for leg in base.legs] * 2)
+    reach = tarsus * np.cos(pitch)
+    np.testing.assert_allclose(moved[:, 0], reach * np.sin(np.radians(30.0)), rtol=0.2)
+    np.testing.assert_allclose(moved[:, 2], 0.0, atol=1e-9)
+    with pytest.raises(ValueError, match="tarsus_yaw_deg = 95"):
+        dataclasses.replace(base, legs=tuple(
+            dataclasses.replace(leg, tarsus_yaw_deg=95.0) for leg in base.legs))
+
+
 def _suspended_feet(hexapod, joint: str | None, value: float, duration: float = 0.1):
     """Foot positions (world frame, m) after holding ``joint`` of every leg at ``value``
     with the thorax held in the air and gravity off."""

@@ -73,11 +73,26 @@ def test_proprioception_and_servo_commands():
     assert (interface.servo[1:] == 0.0).all()
 
 
+def test_the_ctr_servos_can_sweep_faster_than_the_others():
+    from locomotor.bodies.hexapod import drosophibot
+
+    params = InterfaceParams(ctr_sweep_period_s=0.2)
+    interface = BodyInterface(drosophibot(), np.full(18, -1.0), np.full(18, 1.0), params)
+    motor = np.zeros((18, 2))
+    motor[:, 0] = 20.0  # every MN+ alone: every servo at its fastest
+    angles = interface.command(motor, 0.01).reshape(6, 3)
+    rom = math.radians(30.0)
+    np.testing.assert_allclose(angles[:, 1], rom / 0.2 * 0.01)  # CTr: theta_ROM / 0.2 s
+    np.testing.assert_allclose(angles[:, [0, 2]], rom / 0.5 * 0.01)  # ThC, FTi: / 0.5 s
+
+
 def test_bad_interface_gains_are_named():
     with pytest.raises(ValueError, match="strain_tau_s"):
         InterfaceParams(strain_tau_s=0.0)
     with pytest.raises(ValueError, match="speed_ratio"):
         InterfaceParams(speed_ratio=0.5)
+    with pytest.raises(ValueError, match="ctr_sweep_period_s = -0.1"):
+        InterfaceParams(ctr_sweep_period_s=-0.1)
 
 
 def test_a_non_finite_reading_or_command_is_named_and_changes_no_servo():

@@ -52,6 +52,8 @@ class LegGeometry:
         coxa_pitch_deg: Coxa direction below the horizontal, fixed.
         femur_elevation_deg: Femur direction above the horizontal at rest.
         tarsus_pitch_deg: Tarsus direction below the horizontal at rest.
+        tarsus_yaw_deg: Tarsus direction out of the leg plane, degrees (positive = forward);
+            the tarsus joint's axis turns with it.
     """
 
     attach_x: float
@@ -64,6 +66,7 @@ class LegGeometry:
     coxa_pitch_deg: float = 45.0
     femur_elevation_deg: float = 25.0
     tarsus_pitch_deg: float = 35.0
+    tarsus_yaw_deg: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -165,6 +168,11 @@ class HexapodSpec:
                 f"physics_dt ({2 * self.physics_dt!r}), MuJoCo's stability limit"
             )
         for index, leg in enumerate(self.legs):
+            if not (math.isfinite(leg.tarsus_yaw_deg) and abs(leg.tarsus_yaw_deg) < 90.0):
+                raise ValueError(
+                    f"HexapodSpec.legs[{_LEG_TYPES[index]}].tarsus_yaw_deg = "
+                    f"{leg.tarsus_yaw_deg!r}: expected degrees in (-90, 90)"
+                )
             _solve_tibia_angle(self, leg, _LEG_TYPES[index])
 
     def scaled(self, factor: float, name: str) -> HexapodSpec:
@@ -450,8 +458,13 @@ def _leg_body(spec: HexapodSpec, leg: LegGeometry, leg_name: str, side: str, leg
     for segment, joint, axis, stiffness, damping, armature, direction, length in chain:
         body = element("body", name=f"{leg_name}_{segment}", pos=pos,
                        quat=quat if parent is None else None)
+        # The leg frame's y axis points backward on the left, forward on the right.
+        yaw = -sign * math.radians(leg.tarsus_yaw_deg) if segment == "tarsus" else 0.0
+        if yaw:  # the pitch axis (0, -1, 0) turned by the yaw about z
+            axis = (math.sin(yaw), -math.cos(yaw), 0.0)
         body.append(hinge(joint, axis, stiffness, damping, armature))
-        end = u.lens((length * math.cos(direction), 0.0, length * math.sin(direction)))
+        end = u.lens((length * math.cos(direction) * math.cos(yaw),
+                      length * math.cos(direction) * math.sin(yaw), length * math.sin(direction)))
         body.append(_capsule(spec, f"{leg_name}_{segment}_geom", end))
         if parent is None:
             coxa = body

@@ -104,19 +104,30 @@ def _stance_intervals(stance: np.ndarray) -> list[tuple[int, int]]:
     return [(s, int(ends[ends > s][0])) for s in starts if (ends > s).any()]
 
 
+def _peak_shares(load: np.ndarray, intervals: list[tuple[int, int]]) -> float | None:
+    """Mean place of the load's peak within each interval, as a share of the interval."""
+    shares = [np.argmax(load[s:e]) / (e - s - 1) for s, e in intervals if e - s > 2]
+    return float(np.mean(shares)) if shares else None
+
+
 def leg_patterns(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]:
     """FTi motion in swing and stance, and the load peak's place in stance, per leg.
 
-    Phases come from the leg networks' decision neurons; the FTi change is the mean over
-    complete phases of the joint's angle at the phase's end minus at its start.
+    The FTi phases come from the leg networks' CTr half-centres; the FTi change is the mean
+    over complete phases of the joint's angle at the phase's end minus at its start. The load
+    peak's place is measured twice: within each ground contact (the foot's stance, from the
+    contacts debounced over 0.1 s; the load exists only then) and within each network stance,
+    which starts while the CTr is still lowering the foot.
     """
     rec, config = result.recording, prepared.config
     keep = rec.time >= config.warmup_s
     stance = rec.signals[keep, :6] > 0.5
     load = rec.signals[keep, 6:12]
     fti = rec.joint_pos[keep][:, 2::3]
+    contact = debounce_contacts(rec.foot_contact, max(1, round(0.1 / config.record_dt)))[keep]
     out: dict[str, Any] = {"fti_change_in_stance_deg": {}, "fti_change_in_swing_deg": {},
-                           "load_peak_share_of_stance": {}}
+                           "load_peak_share_of_contact": {},
+                           "load_peak_share_of_network_stance": {}}
     for leg, name in enumerate(LEG_NAMES):
         stances = _stance_intervals(stance[:, leg])
         swings = _stance_intervals(~stance[:, leg])
@@ -124,9 +135,9 @@ def leg_patterns(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]
             np.mean([fti[e - 1, leg] - fti[s, leg] for s, e in stances]))) if stances else None
         out["fti_change_in_swing_deg"][name] = float(np.degrees(
             np.mean([fti[e - 1, leg] - fti[s, leg] for s, e in swings]))) if swings else None
-        shares = [(np.argmax(load[s:e, leg])) / max(1, e - s - 1) for s, e in stances
-                  if e - s > 2]
-        out["load_peak_share_of_stance"][name] = float(np.mean(shares)) if shares else None
+        out["load_peak_share_of_contact"][name] = _peak_shares(
+            load[:, leg], _stance_intervals(contact[:, leg]))
+        out["load_peak_share_of_network_stance"][name] = _peak_shares(load[:, leg], stances)
     return out
 
 

@@ -53,6 +53,9 @@ class InterfaceParams:
         strain_gain_mv_per_nm: Afferent mV per N m of load change.
         range_of_motion_deg: Angle each joint sweeps in a step, degrees (theta_ROM).
         min_sweep_period_s: Time to sweep it at the fastest walking speed, s (T_min).
+        ctr_sweep_period_s: T_min of the CTr servos, s (None: ``min_sweep_period_s``). The
+            CTr lifts and lowers the foot in a fraction of each phase, so its servos sweep
+            their range faster than the ThC and FTi sweep theirs over a whole phase.
         speed_ratio: Fastest over slowest sweep speed (n).
         range_mv: Network range R, mV.
     """
@@ -65,6 +68,7 @@ class InterfaceParams:
     min_sweep_period_s: float = 0.5
     speed_ratio: float = 4.0
     range_mv: float = 20.0
+    ctr_sweep_period_s: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("angle_gain_mv_per_rad", "speed_gain_mv_per_rad_s", "strain_tau_s",
@@ -75,6 +79,18 @@ class InterfaceParams:
                 raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
         if not (math.isfinite(self.speed_ratio) and self.speed_ratio >= 1):
             raise ValueError(f"speed_ratio = {self.speed_ratio!r}: expected a number >= 1")
+        ctr = self.ctr_sweep_period_s
+        if ctr is not None and not (isinstance(ctr, int | float) and math.isfinite(ctr)
+                                    and ctr > 0):
+            raise ValueError(f"ctr_sweep_period_s = {ctr!r}: expected a finite number > 0 "
+                             "or None")
+
+    def sweep_periods(self) -> np.ndarray:
+        """(18,) T_min per servo, leg-major ThC, CTr, FTi, s."""
+        periods = np.full(N_LEGS * N_JOINTS, float(self.min_sweep_period_s))
+        if self.ctr_sweep_period_s is not None:
+            periods[JOINT_NAMES.index("CTr")::N_JOINTS] = self.ctr_sweep_period_s
+        return periods
 
 
 class BodyInterface:
@@ -110,7 +126,7 @@ class BodyInterface:
         )
         self._decoder = ServoDecoderParams(
             n_joints=n, range_of_motion_rad=math.radians(p.range_of_motion_deg),
-            min_sweep_period_s=p.min_sweep_period_s, speed_ratio=p.speed_ratio,
+            min_sweep_period_s=p.sweep_periods(), speed_ratio=p.speed_ratio,
             lower_limit_rad=np.asarray(ctrl_low, dtype=float),
             upper_limit_rad=np.asarray(ctrl_high, dtype=float), range_mv=p.range_mv,
         )
