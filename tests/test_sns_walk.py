@@ -52,6 +52,20 @@ def test_the_reflex_keeps_the_feet_out_of_the_ground(forward):
         assert metrics["ground_penetration_with_reflex_femur"][leg] < 0.25 * without
 
 
+def test_the_load_peak_is_placed_within_each_interval():
+    rising = np.tile(np.arange(10.0), 3)  # three intervals, each peaking at its end
+    intervals = [(0, 10), (10, 20), (20, 30)]
+    assert sns_walk._peak_shares(rising, intervals) == pytest.approx(1.0)
+    assert sns_walk._peak_shares(-rising, intervals) == pytest.approx(0.0)
+    assert sns_walk._peak_shares(rising, [(0, 2)]) is None  # too short to place a peak
+
+
+def test_the_load_peak_is_reported_by_contact_and_by_network_stance(forward):
+    _, metrics = forward
+    for key in ("load_peak_share_of_contact", "load_peak_share_of_network_stance"):
+        assert all(0.0 <= share <= 1.0 for share in metrics[key].values()), key
+
+
 def test_outputs(forward):
     out, _ = forward
     for name in ("stepping_diagram.png", "joint_traces.png", "load_and_strain.png",
