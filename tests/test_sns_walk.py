@@ -60,6 +60,18 @@ def test_the_load_peak_is_placed_within_each_interval():
     assert sns_walk._peak_shares(rising, [(0, 2)]) is None  # too short to place a peak
 
 
+def test_the_front_legs_load_peaks_late_in_stance_the_middle_legs_early(forward):
+    # Paper fig. 8d, as far as it holds here: the front legs' tarsal load peaks late in the
+    # foot's ground contact, the middle legs' early. (The hind legs' does not yet: their mean
+    # peak sits near the middle of contact; docs/models.md.)
+    _, metrics = forward
+    share = metrics["load_peak_share_of_contact"]
+    for leg in ("L1", "R1"):
+        assert share[leg] > 0.6, leg
+    for leg in ("L2", "R2"):
+        assert share[leg] < 0.5, leg
+
+
 def test_the_load_peak_is_reported_by_contact_and_by_network_stance(forward):
     _, metrics = forward
     for key in ("load_peak_share_of_contact", "load_peak_share_of_network_stance"):

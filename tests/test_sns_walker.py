@@ -64,7 +64,7 @@ def test_every_synapse_says_what_it_computes(robot, reflex):
 def test_without_sensory_timing_each_joint_cpg_holds_its_phase_and_timing_flips_it(
         robot, reflex):
     # Cruse rule 1 off: in the tripod start every stance leg's neighbours are lifted.
-    walker = SnsWalker(robot, reflex, WalkerParams(rule1_g_us=0.0))
+    walker = SnsWalker(robot, reflex, WalkerParams(rule1_g_us=0.0, rule1_contralateral_g_us=0.0))
     walker.reset(np.random.default_rng(0))
     current = _resting_current(walker)
     _run(walker, current, 2000)
@@ -115,15 +115,22 @@ def test_the_swing_nsi_measures_the_distance_still_to_the_intended_aep(robot, re
     assert _u(walker, "L1.ThC.nsi+") <= 0.0  # L1 is in stance: its swing NSIs are off
 
 
-def test_rule_one_holds_a_leg_while_a_neighbour_is_lifted(robot, reflex):
-    for rule1, expect_swing in ((4.0, False), (0.0, True)):
-        walker = SnsWalker(robot, reflex, WalkerParams(rule1_g_us=rule1))
-        walker.reset(np.random.default_rng(0))
-        current = _resting_current(walker)
-        # L1 (stance) well past its PEP while L2, its posterior neighbour, swings.
-        current[walker.wired.names.index("L1.ThC.meas")] = -20.0
-        _run(walker, current, 300)
-        assert walker.in_stance()[0] != expect_swing, rule1
+@pytest.mark.parametrize(("ipsilateral", "contralateral", "expect_swing"), [
+    (4.0, None, False),  # both neighbours hold it
+    (0.0, None, True),  # rule 1 off
+    (0.0, 4.0, False),  # R1, the contralateral neighbour, alone holds it
+    (4.0, 0.0, False),  # L2, the posterior one, alone holds it
+])
+def test_rule_one_holds_a_leg_while_a_neighbour_is_lifted(robot, reflex, ipsilateral,
+                                                          contralateral, expect_swing):
+    walker = SnsWalker(robot, reflex, WalkerParams(
+        rule1_g_us=ipsilateral, rule1_contralateral_g_us=contralateral))
+    walker.reset(np.random.default_rng(0))
+    current = _resting_current(walker)
+    # L1 (stance) well past its PEP while L2 and R1, its neighbours, swing.
+    current[walker.wired.names.index("L1.ThC.meas")] = -20.0
+    _run(walker, current, 300)
+    assert walker.in_stance()[0] != expect_swing
 
 
 def test_it_walks_forward_without_falling(robot, reflex):
@@ -151,3 +158,5 @@ def test_bad_commands_are_refused():
         WalkerParams(translation=1.0, rotation=1.0)
     with pytest.raises(ValueError, match="thc_target_deg"):
         WalkerParams(thc_target_deg=0.0)
+    with pytest.raises(ValueError, match="rule1_contralateral_g_us = -1"):
+        WalkerParams(rule1_contralateral_g_us=-1.0)

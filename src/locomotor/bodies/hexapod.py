@@ -278,7 +278,10 @@ def drosophibot() -> HexapodSpec:
     the servos and only help support the body. Leg attachments, angles
     and coxa and tarsus lengths are the fly preset's scaled 100 times; femur
     and tibia are the robot's 10 cm. Abdominal ballast shifts the COM toward the insect's position,
-    1/10 of the thorax length behind the middle legs.
+    1/10 of the thorax length behind the middle legs. The front tarsi lie flat at rest (the
+    others point 35 degrees down): pitched down, the front foot's inward push cancelled the
+    weight's moment about the tarsus joint, and the front legs' tarsal load (their strain
+    signal) stayed near zero through stance.
     """
     return HexapodSpec(
         name="drosophibot",
@@ -289,7 +292,7 @@ def drosophibot() -> HexapodSpec:
         foot_radius=0.012,
         density=450.0,
         legs=(
-            LegGeometry(0.080, 0.025, 20.0, 0.035, 0.10, 0.10, 0.040),
+            LegGeometry(0.080, 0.025, 20.0, 0.035, 0.10, 0.10, 0.040, tarsus_pitch_deg=0.0),
             LegGeometry(0.000, 0.028, 0.0, 0.020, 0.10, 0.10, 0.045),
             LegGeometry(-0.070, 0.025, -20.0, 0.025, 0.10, 0.10, 0.050),
         ),

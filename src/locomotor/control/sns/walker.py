@@ -64,7 +64,10 @@ class WalkerParams:
         mis_gain: Gain of ``moving in stance`` onto the stance timing interneurons.
         timing_gain: Gain of each timing interneuron onto the half-centre half it turns on.
         timing_gate_g_us: Conductance of its gate onto the other half, uS.
-        rule1_g_us: Conductance of the Cruse rule 1 gate, uS.
+        rule1_g_us: Conductance of the Cruse rule 1 gate from the posterior ipsilateral
+            neighbour, uS.
+        rule1_contralateral_g_us: The same from the contralateral neighbour, uS (None: the
+            value of ``rule1_g_us``).
         mis_load_mv_per_nm: Moving-in-stance input per N m of tarsus load, nA per N m.
         mis_velocity_gain: Scale of the ThC speed afferents into ``vel+`` / ``vel-``.
         reflex_gain: Scale of the CTr reflex (1: the fitted k_FTi).
@@ -92,13 +95,18 @@ class WalkerParams:
     timing_gain: float = 0.5
     timing_gate_g_us: float = 1.0
     rule1_g_us: float = 4.0
+    rule1_contralateral_g_us: float | None = None
     mis_load_mv_per_nm: float = 20.0
     mis_velocity_gain: float = 1.0
     reflex_gain: float = 1.0
     rule2_nA_per_mv: float = 2.0
     neural_dt_ms: float = 2.0
+    # The CTr lifts and lowers the foot within part of each swing, so it sweeps faster than
+    # the other joints: at the common T_min the foot was still lowering a third of the way
+    # into the network's stance and dragged on the ground well into its swing.
     interface: InterfaceParams = InterfaceParams(
-        range_of_motion_deg=12.0, min_sweep_period_s=0.35 * 12.0 / 9.0, speed_ratio=1.5
+        range_of_motion_deg=12.0, min_sweep_period_s=0.35 * 12.0 / 9.0, speed_ratio=1.5,
+        ctr_sweep_period_s=0.25,
     )
 
     def __post_init__(self) -> None:
@@ -127,6 +135,11 @@ class WalkerParams:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number >= 0")
+        contra = self.rule1_contralateral_g_us
+        if contra is not None and not (
+                isinstance(contra, int | float) and math.isfinite(contra) and contra >= 0):
+            raise ValueError(
+                f"rule1_contralateral_g_us = {contra!r}: expected None or a finite number >= 0")
 
     def design(self) -> net.NetworkDesign:
         """The network design these parameters give."""
@@ -150,6 +163,8 @@ class WalkerParams:
             timing_gain=self.timing_gain,
             timing_gate_g_us=self.timing_gate_g_us,
             rule1_g_us=self.rule1_g_us,
+            rule1_contralateral_g_us=(self.rule1_g_us if self.rule1_contralateral_g_us is None
+                                      else self.rule1_contralateral_g_us),
             dt_ms=self.neural_dt_ms,
         )
 

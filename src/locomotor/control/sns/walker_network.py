@@ -103,7 +103,9 @@ class NetworkDesign:
         timing_gain: Gain of a timing interneuron onto the half it turns on.
         timing_gate_g_us: Conductance of its gate onto the other half, uS (weak: a deeply
             hyperpolarised NaP neuron recovers and rebounds).
-        rule1_g_us: Conductance of the Cruse rule 1 gate, uS.
+        rule1_g_us: Conductance of the Cruse rule 1 gate from the posterior ipsilateral
+            neighbour, uS.
+        rule1_contralateral_g_us: The same from the contralateral neighbour, uS.
         dt_ms: Euler step the network is built for, ms.
     """
 
@@ -124,6 +126,7 @@ class NetworkDesign:
     timing_gain: float
     timing_gate_g_us: float
     rule1_g_us: float
+    rule1_contralateral_g_us: float
     dt_ms: float
 
 
@@ -334,10 +337,11 @@ def build_walker_network(design: NetworkDesign) -> WalkerNetwork:
         _full_joint(b, leg, "FTi", design)
         _leg_wiring(b, leg)
     for leg in range(N_LEGS):
-        for other in (POSTERIOR[leg], CONTRALATERAL[leg]):
+        for other, g_us in ((POSTERIOR[leg], design.rule1_g_us),
+                            (CONTRALATERAL[leg], design.rule1_contralateral_g_us)):
             if other >= 0:
                 b.connect(f"{LEG_NAMES[other]}.CTr.hc+", f"{LEG_NAMES[leg]}.pep_reached",
-                          gate("Cruse rule 1: neighbour lifted", design.rule1_g_us))
+                          gate("Cruse rule 1: neighbour lifted", g_us))
     network = b.build(design.dt_ms)
 
     def idx(pattern: str) -> np.ndarray:
