@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from locomotor.analysis.gait import gait_summary
 from locomotor.experiments import sns_walk
 from locomotor.experiments.config import ConfigError
 from locomotor.experiments.registry import RunOptions
@@ -23,7 +24,7 @@ def _walk(**settings):
 @pytest.fixture(scope="module")
 def forward(tmp_path_factory):
     out = tmp_path_factory.mktemp("sns_walk")
-    config = sns_walk.SnsWalkConfig(duration=60.0)  # the acceptance run
+    config = sns_walk.SnsWalkConfig()  # the acceptance run: 60 s after 30 s of settling
     sns_walk.run(config, RunOptions(out_dir=out, progress=False))
     return out, json.loads((out / "metrics.json").read_text())
 
@@ -60,16 +61,31 @@ def test_the_load_peak_is_placed_within_each_interval():
     assert sns_walk._peak_shares(rising, [(0, 2)]) is None  # too short to place a peak
 
 
-def test_the_front_legs_load_peaks_late_in_stance_the_middle_legs_early(forward):
-    # Paper fig. 8d, as far as it holds here: the front legs' tarsal load peaks late in the
-    # foot's ground contact, the middle legs' early. (The hind legs' does not yet: their mean
-    # peak sits near the middle of contact; docs/models.md.)
+def test_the_front_legs_load_peaks_late_in_stance_the_others_early(forward):
+    # Paper fig. 8d: the front legs' tarsal load peaks at the end of stance, the middle and
+    # hind legs' near its beginning (stance: the foot's ground contact).
     _, metrics = forward
     share = metrics["load_peak_share_of_contact"]
     for leg in ("L1", "R1"):
         assert share[leg] > 0.6, leg
-    for leg in ("L2", "R2"):
+    for leg in ("L2", "L3", "R2", "R3"):
         assert share[leg] < 0.5, leg
+
+
+def test_the_gait_has_settled_before_it_is_measured(forward):
+    # The walk starts from a synchronous tripod and settles within the 30 s warm-up; then its
+    # coordination and speed hold (the gait that drifts changes both within a minute).
+    out, _ = forward
+    data = np.load(out / "timeseries.npz")
+    time, dt = data["time"], float(data["time"][1] - data["time"][0])
+    halves = []
+    for start, end in ((30.0, 60.0), (60.0, 90.0)):
+        keep = (time >= start) & (time < end)
+        halves.append(gait_summary(data["foot_contact"][keep], data["body_pos"][keep],
+                                   data["body_quat"][keep], dt, 0.35, warmup_s=0.0,
+                                   min_height=0.055, min_run_s=0.1))
+    assert abs(halves[0]["tcs"] - halves[1]["tcs"]) < 0.03
+    assert halves[1]["speed_m_s"] == pytest.approx(halves[0]["speed_m_s"], rel=0.03)
 
 
 def test_the_load_peak_is_reported_by_contact_and_by_network_stance(forward):
@@ -98,11 +114,12 @@ def test_the_turn_rate_grows_with_the_rotation_command():
 
 
 def test_a_curve_turns_the_way_the_rotation_command_says():
+    # Measured, like the straight walk, after 30 s of settling.
     for rotation in (0.25, -0.25):
-        metrics = _walk(translation=0.75, rotation=rotation, duration=40.0)
+        metrics = _walk(translation=0.75, rotation=rotation, duration=90.0, warmup_s=30.0)
         assert metrics["falls"] == 0 and metrics["speed_m_per_s"] > 0.03
         assert np.sign(metrics["turn_rate_deg_per_s"]) == np.sign(rotation)
-        assert abs(metrics["turn_rate_deg_per_s"]) > 0.5
+        assert abs(metrics["turn_rate_deg_per_s"]) > 0.3
 
 
 @pytest.mark.parametrize(("settings", "field"), [

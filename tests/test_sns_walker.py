@@ -102,6 +102,22 @@ def test_descending_commands_set_each_decision(robot, reflex, translation, rotat
     assert (np.abs(dec[:, :, 0] - dec[:, :, 1]) > 10).all()  # each decision is clear-cut
 
 
+@pytest.mark.parametrize(("translation", "rotation", "left", "right"), [
+    (1.0, 0.0, 1.0, 1.0),  # straight: every leg its full stance command
+    (0.75, 0.25, 0.5, 1.0),  # curve to the left: the inner (left) legs half of it
+    (0.0, 1.0, 1.0, 1.0),  # turning in place: full on both sides, opposite signs
+])
+def test_each_legs_stance_speed_follows_its_own_stance_command(robot, reflex, translation,
+                                                               rotation, left, right):
+    walker = SnsWalker(robot, reflex, WalkerParams(translation=translation, rotation=rotation))
+    walker.reset(np.random.default_rng(0))
+    _run(walker, _resting_current(walker), 300)
+    for leg, expected in (("L1", left), ("L3", left), ("R1", right), ("R3", right)):
+        magnitude = max(_u(walker, f"{leg}.stroke+"), 0.0) + max(_u(walker, f"{leg}.stroke-"), 0.0)
+        # |stance command| x R, within the shunting synapses' sublinear sum
+        assert magnitude == pytest.approx(expected * 20.0, rel=0.1), leg
+
+
 def test_the_swing_nsi_measures_the_distance_still_to_the_intended_aep(robot, reflex):
     walker = SnsWalker(robot, reflex)
     walker.reset(np.random.default_rng(0))

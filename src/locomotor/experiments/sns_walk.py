@@ -38,17 +38,18 @@ class SnsWalkConfig:
         duration: Simulated time, s.
         translation: Descending body-translation command in [-1, 1] (+ forward).
         rotation: Descending body-rotation command in [-1, 1] (+ turns left).
-        warmup_s: Seconds skipped by the metrics.
+        warmup_s: Seconds skipped by the metrics (the walk starts from a synchronous tripod
+            and takes about 30 s to settle into its gait).
         physics_dt: Physics step, s.
         control_dt: Control step, s.
         record_dt: Recording interval, s.
         contact_threshold_bw: Foot force counted as contact, share of the body weight.
     """
 
-    duration: float = 60.0
+    duration: float = 90.0
     translation: float = 1.0
     rotation: float = 0.0
-    warmup_s: float = 6.0
+    warmup_s: float = 30.0
     physics_dt: float = 1e-3
     control_dt: float = 1e-2
     record_dt: float = 2e-2

@@ -94,8 +94,10 @@ class WalkerParams:
     mis_gain: float = 0.5
     timing_gain: float = 0.5
     timing_gate_g_us: float = 1.0
-    rule1_g_us: float = 4.0
-    rule1_contralateral_g_us: float | None = None
+    # Weak gates: at 4 uS the straight gait drifts over 90 s into one whose hind legs lead by
+    # 0.2 of a cycle (docs/models.md); at these it settles with them 0.03 ahead and holds.
+    rule1_g_us: float = 1.5
+    rule1_contralateral_g_us: float | None = 1.75
     mis_load_mv_per_nm: float = 20.0
     mis_velocity_gain: float = 1.0
     reflex_gain: float = 1.0

@@ -66,6 +66,7 @@ from locomotor.neural.subnetworks import (
     DELTA_E_INHIBITORY_MV,
     SynapseDesign,
     half_center_oscillator,
+    subtraction_synapse,
 )
 from locomotor.neural.wiring import NetworkBuilder
 
@@ -253,8 +254,8 @@ def _full_joint(b: NetworkBuilder, leg: int, joint: str, design: NetworkDesign) 
         b.connect(f"{p}.hc{d}", f"{p}.mn{d}", excite(drive / R_MV, "half-centre drive"))
         b.connect(f"{p}.nsi{d}", f"{p}.mn{d}", excite(design.nsi_gain, "swing NSI"))
         if joint == "ThC":
-            for command in DESCENDING:
-                b.connect(f"descending.{command}", f"{p}.mn{d}",
+            for which in ("+", "-"):
+                b.connect(f"{leg_p}.stroke{which}", f"{p}.mn{d}",
                           excite(design.thc_tonic_mv / R_MV, "tonic drive (stance speed)"))
             # A weaker command divides the ThC drive: slower, shorter strides.
             b.connect("descending.slow", f"{p}.mn{d}", SynapseDesign(
@@ -282,7 +283,7 @@ def _ctr_joint(b: NetworkBuilder, leg: int, design: NetworkDesign) -> None:
 
 
 def _leg_level(b: NetworkBuilder, leg: int) -> None:
-    """Moving in stance, PEP reached and AEP reached of one leg (neurons only)."""
+    """One leg's neurons: moving in stance, PEP / AEP reached, its stance command."""
     name = LEG_NAMES[leg]
     for neuron in ("mis", "vel+", "vel-", "pep+", "pep-", "aep+", "aep-"):
         b.neuron(f"{name}.{neuron}")
@@ -290,6 +291,18 @@ def _leg_level(b: NetworkBuilder, leg: int) -> None:
     # comparators (or, for PEP, Cruse rule 2) drive them past half the range.
     for neuron in ("pep_reached", "aep_reached"):
         b.neuron(f"{name}.{neuron}", bias=-HALF_R)
+    # The leg's own stance command |sum of s(leg, d) x descending d|, split into its two
+    # rectified signs: the ThC's stance speed follows it, so on a curve the inner legs'
+    # shorter strides take as long as the outer legs' longer ones.
+    for which, sign in (("+", 1.0), ("-", -1.0)):
+        b.neuron(f"{name}.stroke{which}")
+        plus = excite(1.0, f"stance command {which}: descending")
+        minus = subtraction_synapse(plus)
+        minus = SynapseDesign(minus.g_max, minus.delta_e, 0.0, R_MV,
+                              f"stance command {which}: descending, subtracted")
+        for command in DESCENDING:
+            b.connect(f"descending.{command}", f"{name}.stroke{which}",
+                      plus if sign * stance_command(leg, command) > 0 else minus)
 
 
 def _leg_wiring(b: NetworkBuilder, leg: int) -> None:
