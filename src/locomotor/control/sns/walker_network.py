@@ -9,7 +9,9 @@ around the middle of the range: ``U = R/2 + a theta`` (``a`` = the proprioceptiv
 
 **Descending** (body level): ``forward``, ``backward``, ``left``, ``right``, the two signed
 commands split into rectified halves. They set each joint's intended AEP / PEP (this is how
-they change the reflex signs) and the ThC motor neurons' tonic drive (the stance speed).
+they change the reflex signs) and, through each leg's ``stroke+`` / ``stroke-`` (the leg's
+own stance command, split into its rectified signs), the ThC motor neurons' tonic drive:
+the stance speed, so on a curve the inner legs walk slower as well as shorter.
 
 **Joint network** (ThC and FTi, one structure, paper fig. 2d):
 
