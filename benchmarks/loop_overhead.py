@@ -101,7 +101,7 @@ def main() -> None:
                 {"controller": "walknet", "body": "fly", "goal_ratio": 1.5},
                 args.duration, args.repeats),
         # Drosophibot's 10 ms control step spans 10 physics steps, like the fly's 1 ms.
-        measure(sns_walk.prepare(sns_walk.SnsWalkConfig(duration=10 * args.duration)),
+        measure(sns_walk.prepare(sns_walk.SnsWalkConfig(duration=10 * args.duration, warmup_s=0.0)),
                 {"controller": "sns_walker", "body": "drosophibot", "goal_ratio": 1.5},
                 10 * args.duration, args.repeats),
     ]
