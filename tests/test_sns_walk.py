@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from locomotor.analysis.gait import gait_summary
+from locomotor.bodies.hexapod import drosophibot
 from locomotor.experiments import sns_walk
 from locomotor.experiments.config import ConfigError
 from locomotor.experiments.registry import RunOptions
@@ -76,14 +77,16 @@ def test_the_gait_has_settled_before_it_is_measured(forward):
     # The walk starts from a synchronous tripod and settles within the 30 s warm-up; then its
     # coordination and speed hold (the gait that drifts changes both within a minute).
     out, _ = forward
+    spec = drosophibot()
     data = np.load(out / "timeseries.npz")
     time, dt = data["time"], float(data["time"][1] - data["time"][0])
     halves = []
     for start, end in ((30.0, 60.0), (60.0, 90.0)):
         keep = (time >= start) & (time < end)
         halves.append(gait_summary(data["foot_contact"][keep], data["body_pos"][keep],
-                                   data["body_quat"][keep], dt, 0.35, warmup_s=0.0,
-                                   min_height=0.055, min_run_s=0.1))
+                                   data["body_quat"][keep], dt, spec.body_length,
+                                   warmup_s=0.0, min_height=0.5 * spec.standing_height,
+                                   min_run_s=0.1))
     assert abs(halves[0]["tcs"] - halves[1]["tcs"]) < 0.03
     assert halves[1]["speed_m_s"] == pytest.approx(halves[0]["speed_m_s"], rel=0.03)
 

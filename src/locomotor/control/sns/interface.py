@@ -71,19 +71,17 @@ class InterfaceParams:
     ctr_sweep_period_s: float | None = None
 
     def __post_init__(self) -> None:
+        optional = ("ctr_sweep_period_s",)  # None: not set apart
         for name in ("angle_gain_mv_per_rad", "speed_gain_mv_per_rad_s", "strain_tau_s",
                      "strain_gain_mv_per_nm", "range_of_motion_deg", "min_sweep_period_s",
-                     "range_mv"):
+                     "range_mv", *optional):
             value = getattr(self, name)
+            if value is None and name in optional:
+                continue
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
         if not (math.isfinite(self.speed_ratio) and self.speed_ratio >= 1):
             raise ValueError(f"speed_ratio = {self.speed_ratio!r}: expected a number >= 1")
-        ctr = self.ctr_sweep_period_s
-        if ctr is not None and not (isinstance(ctr, int | float) and math.isfinite(ctr)
-                                    and ctr > 0):
-            raise ValueError(f"ctr_sweep_period_s = {ctr!r}: expected a finite number > 0 "
-                             "or None")
 
     def sweep_periods(self) -> np.ndarray:
         """(18,) T_min per servo, leg-major ThC, CTr, FTi, s."""

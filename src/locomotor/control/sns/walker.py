@@ -133,15 +133,12 @@ class WalkerParams:
                 raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
         for name in ("thc_tonic_mv", "fti_tonic_mv", "ctr_tonic_mv", "slow_shunt_g_us",
                      "nsi_gain", "rule1_g_us", "mis_load_mv_per_nm", "mis_velocity_gain",
-                     "reflex_gain", "rule2_nA_per_mv"):
+                     "reflex_gain", "rule2_nA_per_mv", "rule1_contralateral_g_us"):
             value = getattr(self, name)
+            if value is None and name == "rule1_contralateral_g_us":  # None: rule1_g_us
+                continue
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number >= 0")
-        contra = self.rule1_contralateral_g_us
-        if contra is not None and not (
-                isinstance(contra, int | float) and math.isfinite(contra) and contra >= 0):
-            raise ValueError(
-                f"rule1_contralateral_g_us = {contra!r}: expected None or a finite number >= 0")
 
     def design(self) -> net.NetworkDesign:
         """The network design these parameters give."""
