@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from locomotor.analysis.gait import (
+    attitude_summary,
     body_up_z,
     circular_mean_phase,
     count_falls,
@@ -13,6 +14,7 @@ from locomotor.analysis.gait import (
     heading_drift_deg,
     heading_series,
     initial_heading,
+    leg_phase_errors,
     leg_phase_series,
     leg_phases,
     max_legs_in_swing,
@@ -23,7 +25,9 @@ from locomotor.analysis.gait import (
     step_cycles,
     step_events,
     swing_intervals,
+    tcs_episode_records,
     tcs_episodes,
+    tcs_summary,
     tripod_coordination_strength,
 )
 
@@ -112,6 +116,82 @@ def test_phases_relative_to_another_reference_leg():
     np.testing.assert_allclose(phase_distance(phases, expected), 0.0, atol=1e-9)
 
 
+# --------------------------------------------------------------------------- phase errors
+
+
+def test_leg_phase_errors_of_perfect_tripod_are_zero_with_full_concentration():
+    errors = leg_phase_errors(tripod(), DT, TRIPOD_PHASES)
+    assert errors.n_cycles == 8
+    np.testing.assert_allclose(errors.worst, 0.0, atol=1e-12)
+    np.testing.assert_allclose(errors.resultant, 1.0)
+    assert errors.without_touchdowns == []
+
+
+def test_leg_phase_errors_catch_a_leg_alternating_between_two_phases():
+    # L2 lands at 0.3 and 0.7 of L1's cycle in turn: its circular mean is the expected
+    # 0.5, so a mean-phase error would be 0; per cycle it is 0.2 off every time.
+    n_cycles = 12
+    contacts = periodic_contacts(n_cycles * PERIOD, PERIOD, 0.5, TRIPOD_PHASES)
+    contacts[:, 1] = True
+    for cycle in range(n_cycles):
+        touchdown = cycle * PERIOD + (30 if cycle % 2 == 0 else 70)
+        contacts[touchdown - 40 : touchdown, 1] = False
+    assert phase_distance(leg_phases(contacts, DT)[1], 0.5) == pytest.approx(0.0, abs=1e-9)
+    errors = leg_phase_errors(contacts, DT, TRIPOD_PHASES)
+    finite = errors.per_cycle[np.isfinite(errors.per_cycle[:, 1]), 1]
+    np.testing.assert_allclose(finite, 0.2)
+    assert errors.worst[1] == pytest.approx(0.2)
+    assert errors.resultant[1] == pytest.approx(abs(np.cos(0.6 * np.pi)), abs=1e-9)  # 0.31
+    np.testing.assert_allclose(np.delete(errors.worst, 1), 0.0, atol=1e-12)
+
+
+def test_leg_phase_errors_fail_a_leg_that_never_touches_down():
+    contacts = tripod()
+    contacts[:, 5] = False  # R3 never lands
+    errors = leg_phase_errors(contacts, DT, TRIPOD_PHASES)
+    assert errors.without_touchdowns == [5]
+    assert errors.worst[5] == 0.5
+    assert errors.resultant[5] == 0.0
+    summary = gait_summary(
+        contacts, np.column_stack((np.arange(1000) * 1e-4, np.zeros((1000, 2)))),
+        yaw_quats(np.zeros(1000)), DT, 0.05, expected_phases=TRIPOD_PHASES,
+    )
+    assert summary["max_leg_phase_error"] == 0.5
+    assert summary["legs_without_touchdowns"] == [5]
+
+
+def test_leg_phase_errors_score_a_skipped_step_as_the_worst_error():
+    contacts = tripod()
+    contacts[700:750, 1] = True  # L2 stays down through the swing ending at 0.75 s
+    errors = leg_phase_errors(contacts, DT, TRIPOD_PHASES)
+    assert errors.worst[1] == 0.5
+    assert np.count_nonzero(errors.per_cycle[:, 1] == 0.5) == 1
+    assert errors.resultant[1] == pytest.approx(1.0)  # the steps it takes are on time
+
+
+def test_leg_phase_errors_follow_a_partner_jittering_across_phase_zero():
+    # R2 lands 3 samples early and late in turn around L1's touch-down: it drops out of
+    # some of L1's cycles, but the error is measured around the expected time, 0.03.
+    contacts = tripod(12)
+    contacts[:, 4] = True
+    for cycle in range(12):
+        touchdown = cycle * PERIOD + (-3 if cycle % 2 else 3)
+        contacts[max(touchdown - 50, 0) : max(touchdown, 0), 4] = False
+    errors = leg_phase_errors(contacts, DT, TRIPOD_PHASES)
+    assert errors.worst[4] == pytest.approx(0.03)
+    assert errors.resultant[4] == pytest.approx(np.cos(2 * np.pi * 0.03), abs=0.01)
+
+
+def test_leg_phase_errors_without_a_reference_cycle_confirm_nothing():
+    contacts = tripod()
+    contacts[:, 0] = True  # the reference L1 never steps
+    errors = leg_phase_errors(contacts, DT, TRIPOD_PHASES)
+    assert errors.n_cycles == 0
+    np.testing.assert_array_equal(errors.worst, 0.5)
+    with pytest.raises(ValueError, match="expected_phases"):
+        leg_phase_errors(contacts, DT, TRIPOD_PHASES[:5])
+
+
 # --------------------------------------------------------------------------- TCS
 
 
@@ -155,11 +235,78 @@ def test_tcs_anchor_leg_late_still_groups_the_right_swings():
     np.testing.assert_allclose(values, 40 / 60)
 
 
-def test_tcs_picks_the_swing_overlapping_the_anchor_when_a_leg_steps_twice():
+def test_tcs_picks_the_swing_overlapping_the_reference_when_a_leg_steps_twice():
     contacts = tripod()
     contacts[510:515, 4] = False  # R2 adds a short stumble during L1's stance of cycle 5
-    _, values = tcs_episodes(contacts, DT, groups=((0, 4, 2),))
-    np.testing.assert_allclose(values, 1.0)
+    contacts[750:800, 4] = True  # and misses the swing of cycle 7, so L1 stays the reference
+    times, values, skipped = tcs_episode_records(contacts, DT, groups=((0, 4, 2),))
+    # Cycle 5 scores 1 (the stumble is passed over for the swing with the tripod);
+    # cycle 7 (L1's cycles start at 0.1 s) scores 0 because R2 did not swing.
+    np.testing.assert_allclose(values, [1, 1, 1, 1, 1, 1, 0, 1])
+    np.testing.assert_array_equal(skipped, values == 0)
+    assert times[6] == pytest.approx(0.7)
+
+
+def test_tcs_extra_stumble_step_is_an_uncoordinated_episode():
+    # R2's stumble is a step the rest of its tripod does not take: R2 now has the most
+    # cycles, so it is the reference, and its short cycle without L1 and L3 scores 0.
+    contacts = tripod()
+    contacts[510:515, 4] = False
+    _, values, skipped = tcs_episode_records(contacts, DT, groups=((0, 4, 2),))
+    np.testing.assert_allclose(np.sort(values), [0] + [1] * 8)
+    assert np.count_nonzero(skipped) == 1
+
+
+def test_tcs_scores_a_leg_stuck_in_stance_as_failed_coordination():
+    contacts = tripod()
+    contacts[:, 4] = True  # R2 (tripod A, not its first leg) never lifts off
+    summary = tcs_summary(contacts, DT)
+    _, values_a, skipped_a = tcs_episode_records(contacts, DT, groups=((0, 4, 2),))
+    np.testing.assert_allclose(values_a, 0.0)
+    assert skipped_a.all() and values_a.size == 8
+    # Tripod B (9 perfect episodes) is unchanged, so the mean is 9 / 17.
+    assert summary == {"tcs": pytest.approx(9 / 17), "tcs_episodes": 17, "tcs_skipped": 8}
+
+
+def test_tcs_scores_middle_legs_skipping_every_other_step_lower():
+    contacts = tripod()
+    for leg in (1, 4):  # L2 and R2 stance through every second swing of their tripod
+        offset = round(TRIPOD_PHASES[leg] * PERIOD)
+        cycle = (np.arange(contacts.shape[0]) - offset) // PERIOD
+        contacts[cycle % 2 == 1, leg] = True
+    summary = tcs_summary(contacts, DT)
+    assert summary["tcs"] == pytest.approx(0.5, abs=0.07)
+    assert summary["tcs_skipped"] >= 8
+
+
+def test_tcs_with_stuck_first_leg_takes_episodes_from_the_legs_that_step():
+    contacts = tripod()
+    contacts[:, 0] = True  # L1, the first (front) leg of tripod A, never swings
+    times, values, skipped = tcs_episode_records(contacts, DT, groups=((0, 4, 2),))
+    assert values.size == 8  # the cycles of R2, the next most-stepping member
+    np.testing.assert_allclose(values, 0.0)
+    assert skipped.all()
+    assert tripod_coordination_strength(contacts, DT) == pytest.approx(9 / 17)
+
+
+def test_tcs_scores_a_silent_group_by_the_pacemaker_cycles():
+    contacts = tripod()
+    contacts[:, [0, 4, 2]] = True  # tripod A stands still, tripod B keeps stepping
+    _, values, skipped = tcs_episode_records(contacts, DT, groups=((0, 4, 2),))
+    np.testing.assert_allclose(values, 0.0)
+    assert values.size == 9 and skipped.all()  # one per cycle of the pacemaker R1
+    assert tcs_summary(contacts, DT) == {"tcs": 0.5, "tcs_episodes": 18, "tcs_skipped": 9}
+
+
+def test_tcs_leaves_out_an_episode_cut_by_the_recording_end():
+    # L3 lags by 0.1 cycle; the recording ends while L3 is still in the swing that lifted
+    # off in L1's last cycle, so that episode is incomplete, not a failure.
+    phases = list(TRIPOD_PHASES)
+    phases[2] = 0.1
+    contacts = periodic_contacts(10 * PERIOD - 5, PERIOD, 0.5, phases)
+    _, values, skipped = tcs_episode_records(contacts, DT, groups=((0, 4, 2),))
+    np.testing.assert_allclose(values, 40 / 60)
+    assert not skipped.any()
 
 
 def test_tcs_is_zero_for_wave_gait_without_common_swing():
@@ -377,11 +524,43 @@ def test_gait_summary_of_straight_tripod_walk_discards_warmup():
     assert summary["rms_pitch_deg"] == pytest.approx(0.0, abs=1e-9)
     assert summary["falls"] == 0
     assert summary["duration_s"] == pytest.approx((n - 500 - 1) * DT)
+    assert summary["tcs_skipped"] == 0
+    assert summary["tcs_episodes"] == tcs_summary(contacts[500:], DT)["tcs_episodes"] > 20
     assert isinstance(summary["duty_factor"], list)
 
     full = gait_summary(contacts, com, quat, DT, body_length=0.05, min_height=0.02)
     assert full["falls"] == 1
     assert full["speed_m_s"] < 0.1
+
+
+def test_gait_summary_separates_constant_tilt_from_oscillation():
+    # Constant 4 deg roll and -3 deg pitch plus a 2 deg-amplitude pitch sine (mean 0).
+    n = 10 * PERIOD
+    t = np.arange(n) * DT
+    roll = np.full(n, np.radians(4.0))
+    pitch = np.radians(-3.0 + 2.0 * np.sin(2 * np.pi * t / (PERIOD * DT)))
+    quat = np.array([quat_from_rpy(r, p, 0.0) for r, p in zip(roll, pitch, strict=True)])
+    com = np.column_stack((0.1 * t, np.zeros(n), np.full(n, 0.05)))
+    summary = gait_summary(tripod(), com, quat, DT, body_length=0.05)
+    assert summary["rms_roll_deg"] == pytest.approx(4.0)
+    assert summary["rms_roll_about_mean_deg"] == pytest.approx(0.0, abs=1e-9)
+    assert summary["mean_roll_deg"] == pytest.approx(4.0)
+    assert summary["mean_pitch_deg"] == pytest.approx(-3.0, abs=1e-3)
+    assert summary["rms_pitch_about_mean_deg"] == pytest.approx(2.0 / np.sqrt(2), rel=1e-3)
+    assert summary["rms_pitch_deg"] == pytest.approx(np.sqrt(9.0 + 2.0), rel=1e-3)
+
+
+def test_attitude_summary_of_constant_tilt():
+    tilt = np.full(50, np.radians(2.5))
+    summary = attitude_summary(tilt, -tilt)
+    assert summary["rms_roll_deg"] == pytest.approx(2.5)
+    assert summary["rms_pitch_deg"] == pytest.approx(2.5)
+    assert summary["rms_roll_about_mean_deg"] == pytest.approx(0.0, abs=1e-12)
+    assert summary["rms_pitch_about_mean_deg"] == pytest.approx(0.0, abs=1e-12)
+    assert summary["mean_roll_deg"] == pytest.approx(2.5)
+    assert summary["mean_pitch_deg"] == pytest.approx(-2.5)
+    with pytest.raises(ValueError, match="pitch"):
+        attitude_summary(tilt, np.full(50, np.nan))
 
 
 # --------------------------------------------------------------------------- bad input

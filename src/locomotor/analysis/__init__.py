@@ -7,6 +7,8 @@ The gait metrics are re-exported here; import the plotting functions from
 from locomotor.analysis.gait import (
     HEXAPOD_LEG_NAMES,
     HEXAPOD_TRIPODS,
+    LegPhaseErrors,
+    attitude_summary,
     body_up_z,
     circular_mean_phase,
     count_falls,
@@ -16,6 +18,7 @@ from locomotor.analysis.gait import (
     heading_drift_deg,
     heading_series,
     initial_heading,
+    leg_phase_errors,
     leg_phase_series,
     leg_phases,
     max_legs_in_swing,
@@ -26,13 +29,17 @@ from locomotor.analysis.gait import (
     step_cycles,
     step_events,
     swing_intervals,
+    tcs_episode_records,
     tcs_episodes,
+    tcs_summary,
     tripod_coordination_strength,
 )
 
 __all__ = [
     "HEXAPOD_LEG_NAMES",
     "HEXAPOD_TRIPODS",
+    "LegPhaseErrors",
+    "attitude_summary",
     "body_up_z",
     "circular_mean_phase",
     "count_falls",
@@ -42,6 +49,7 @@ __all__ = [
     "heading_drift_deg",
     "heading_series",
     "initial_heading",
+    "leg_phase_errors",
     "leg_phase_series",
     "leg_phases",
     "max_legs_in_swing",
@@ -52,6 +60,8 @@ __all__ = [
     "step_cycles",
     "step_events",
     "swing_intervals",
+    "tcs_episode_records",
     "tcs_episodes",
+    "tcs_summary",
     "tripod_coordination_strength",
 ]

@@ -17,6 +17,7 @@ says ``_deg``. The body's forward direction is taken to be its local +x axis.
 """
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,6 +32,8 @@ HEXAPOD_TRIPODS = TRIPODS
 __all__ = [
     "HEXAPOD_LEG_NAMES",
     "HEXAPOD_TRIPODS",
+    "LegPhaseErrors",
+    "attitude_summary",
     "body_up_z",
     "circular_mean_phase",
     "count_falls",
@@ -41,6 +44,7 @@ __all__ = [
     "heading_drift_deg",
     "heading_series",
     "initial_heading",
+    "leg_phase_errors",
     "leg_phase_series",
     "leg_phases",
     "max_legs_in_swing",
@@ -51,7 +55,9 @@ __all__ = [
     "step_cycles",
     "step_events",
     "swing_intervals",
+    "tcs_episode_records",
     "tcs_episodes",
+    "tcs_summary",
     "tripod_coordination_strength",
 ]
 
@@ -403,6 +409,114 @@ def _reference_phases(
     return cycles, phases
 
 
+@dataclass(frozen=True)
+class LegPhaseErrors:
+    """Per-cycle deviation of each leg's touch-downs from the phases a gait prescribes.
+
+    Attributes:
+        per_cycle: ``(n_cycles, n_legs)`` error in cycles in ``[0, 0.5]`` for each complete
+            reference cycle; 0.5 (the worst possible) where the leg had no touch-down
+            within half a cycle of its expected time (a missed step), NaN where that
+            half-cycle window reaches past either end of the recording (not measurable).
+        worst: ``(n_legs,)`` largest per-cycle error of each leg; 0.5 for a leg without a
+            measurable cycle or without touch-downs.
+        resultant: ``(n_legs,)`` resultant length ``|mean exp(2 pi i phase)|`` of each leg's
+            per-cycle touch-down phases, in ``[0, 1]``: 1 for a leg that lands at the same
+            phase every cycle, near 0 for one whose phase scatters; 0 for a leg with no
+            assigned touch-down.
+        without_touchdowns: Indices of legs that never touch down in the recording
+            (stuck in swing, or in stance from the start: neither steps).
+        n_cycles: Number of complete reference cycles.
+    """
+
+    per_cycle: np.ndarray
+    worst: np.ndarray
+    resultant: np.ndarray
+    without_touchdowns: list[int]
+    n_cycles: int
+
+
+def leg_phase_errors(
+    contacts: np.ndarray, dt: float, expected_phases: Sequence[float], reference: int = 0
+) -> LegPhaseErrors:
+    """Measure each leg's touch-down phase error cycle by cycle, with its concentration.
+
+    For every complete cycle ``[t_k, t_k+1)`` of the reference leg each leg is expected to
+    touch down at ``t_k + phase * (t_k+1 - t_k)``. Its touch-down nearest that time gives
+    the cycle's signed error in cycles; more than half a cycle away counts as a missed step
+    with the worst error, 0.5. Searching around the expected time (instead of inside the
+    reference cycle) keeps a leg whose phase jitters across 0 from losing a touch-down to
+    the neighbouring cycle. A mean phase alone would hide scatter: a leg alternating 0.3
+    and 0.7 averages to 0.5; here it scores 0.2 per cycle and a resultant length of 0.31.
+
+    Args:
+        contacts: Bool array ``(T, n_legs)``, True = stance.
+        dt: Sample interval in seconds (the errors are ratios of times).
+        expected_phases: Expected touch-down phase of each leg relative to the reference
+            leg, in cycles, ``(n_legs,)``.
+        reference: Index of the reference leg.
+
+    Returns:
+        A :class:`LegPhaseErrors`. Without a complete reference cycle (the reference leg
+        stalls, or the recording is too short) no leg's phase can be confirmed and every
+        ``worst`` is 0.5.
+
+    Raises:
+        ValueError: On malformed ``contacts``, non-positive ``dt``, an out-of-range
+            ``reference`` or ``expected_phases`` not finite with one value per leg.
+    """
+    table = _validate_contacts(contacts)
+    _validate_positive(dt, "dt")
+    reference = _validate_leg_index(reference, table.shape[1], "reference")
+    expected = np.asarray(expected_phases, dtype=float)
+    if expected.shape != (table.shape[1],) or not np.all(np.isfinite(expected)):
+        raise ValueError(
+            f"expected_phases must hold {table.shape[1]} finite phases (one per leg), "
+            f"got {expected_phases!r}"
+        )
+    cycles = step_cycles(table[:, reference]).astype(float)
+    touchdowns = [step_events(table[:, leg])[1] for leg in range(table.shape[1])]
+    signed = np.column_stack(
+        [_signed_touchdown_errors(cycles, touchdowns[leg], expected[leg], table.shape[0])
+         for leg in range(table.shape[1])]
+    ).reshape(cycles.shape[0], table.shape[1])
+    per_cycle = np.minimum(np.abs(signed), 0.5)
+    assigned = np.abs(signed) <= 0.5
+    phases = np.exp(2j * np.pi * (expected + np.where(assigned, signed, 0.0)))
+    counts = assigned.sum(axis=0)
+    resultant = np.abs(np.where(assigned, phases, 0.0).sum(axis=0)) / np.maximum(counts, 1)
+    measurable = np.isfinite(per_cycle).any(axis=0)
+    worst = np.full(table.shape[1], 0.5)
+    if measurable.any():
+        worst[measurable] = np.nanmax(per_cycle[:, measurable], axis=0)
+    return LegPhaseErrors(
+        per_cycle=per_cycle,
+        worst=worst,
+        resultant=resultant,
+        without_touchdowns=[leg for leg in range(table.shape[1]) if touchdowns[leg].size == 0],
+        n_cycles=int(cycles.shape[0]),
+    )
+
+
+def _signed_touchdown_errors(
+    cycles: np.ndarray, touchdowns: np.ndarray, phase: float, n_samples: int
+) -> np.ndarray:
+    """Signed error in cycles of the touch-down nearest each cycle's expected time.
+
+    Infinite where the leg has no touch-down at all; NaN where the half-cycle search
+    window leaves the recording (sample 0 can hold no touch-down event).
+    """
+    starts, periods = cycles[:, 0], cycles[:, 1] - cycles[:, 0]
+    expected_times = starts + _wrap_phase(phase) * periods
+    if touchdowns.size == 0:
+        errors = np.full(cycles.shape[0], np.inf)
+    else:
+        offsets = (touchdowns[None, :] - expected_times[:, None]) / periods[:, None]
+        errors = offsets[np.arange(cycles.shape[0]), np.argmin(np.abs(offsets), axis=1)]
+    outside = (expected_times - 0.5 * periods < 1) | (expected_times + 0.5 * periods > n_samples)
+    return np.where(outside, np.nan, errors)
+
+
 # --------------------------------------------------------------------------- coordination
 
 
@@ -411,21 +525,54 @@ def tcs_episodes(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return the tripod coordination strength of every swing episode, in time order.
 
+    The same episodes as :func:`tcs_episode_records`, without the flag that says which
+    were scored 0 because a leg did not swing.
+
+    Args:
+        contacts: Bool array ``(T, n_legs)``, True = stance.
+        dt: Sample interval in seconds (scales the episode times only).
+        groups: Leg-index groups, at least two legs each; defaults to the hexapod tripods.
+
+    Returns:
+        ``(times, values)``: episode start times in seconds and TCS values in ``[0, 1]``,
+        both ``(n_episodes,)``, sorted by time.
+
+    Raises:
+        ValueError: On malformed ``contacts``, non-positive ``dt`` or invalid ``groups``.
+    """
+    times, values, _ = tcs_episode_records(contacts, dt, groups)
+    return times, values
+
+
+def tcs_episode_records(
+    contacts: np.ndarray, dt: float, groups: Sequence[Sequence[int]] = HEXAPOD_TRIPODS
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return every TCS episode: start time, value, and whether a leg failed to swing.
+
     Definition (Wosnitza et al. 2013, J Exp Biol 216:480, p. 483): for one swing episode of
     a leg group, ``t1`` is the time from the earliest lift-off to the latest touch-down of
     the group's legs and ``t2`` the time during which all of them are in swing together;
-    ``TCS = t2 / t1``, 1 for a perfect tripod. (Taken from the paper's definition as
-    restated in the FlyDiscoAnalysis implementation ``locomotion/compute_TCS.m``; that code
-    drops episodes with ``t2`` under one frame, which this one keeps as 0, see below.)
+    ``TCS = t2 / t1``, 1 for a perfect tripod. When a leg of the group does not swing in
+    the episode, no time has all legs in swing, so ``t2 = 0`` and the episode scores 0: a
+    missed step is a coordination failure, never a reason to leave the episode out. (The
+    definition as restated in the FlyDiscoAnalysis implementation
+    ``locomotion/compute_TCS.m``; that code drops episodes with ``t2`` under one frame,
+    which this one scores 0.)
 
-    Episode grouping: the first leg of each group is its anchor (the front legs for the
-    default tripods, as Wosnitza et al. used a front leg as reference). Each complete step
-    cycle of the anchor, ``[touch-down, next touch-down)`` (stance then swing), is one
-    episode. Every other leg of the group contributes its complete swing whose lift-off
-    lies in that cycle; if several do, the one overlapping the anchor's swing most. An
-    episode where some leg has no such swing is skipped. Episodes in which the legs never
-    all swing together count with TCS 0 (they are not dropped), so the mean falls towards
-    0 for non-tripod gaits.
+    Episodes of a group are the complete step cycles ``[touch-down, next touch-down)`` of
+    its *reference* leg: the group member with the most complete cycles (the first listed,
+    i.e. the front leg for the default tripods, on a tie). Taking the most-stepping member
+    means a leg that stalls or skips steps, the first-listed leg included, leaves cycles of
+    another leg without its swing, and those score 0. Every other leg contributes its
+    complete swing lifting off inside the cycle (if several, the one overlapping the
+    reference's swing most). An episode is left out only when the recording ends during a
+    swing that lifted off in it (the episode is incomplete, not failed).
+
+    A group can also fall silent as a whole while the body keeps stepping. Every complete
+    cycle of the body's most-stepping leg (the *pacemaker*) that overlaps no reference
+    cycle of the group counts as one more episode of that group scored 0; the first and
+    last pacemaker cycles are exempt when the group has cycles at all, since the ends of
+    the recording can cut a group's cycle there.
 
     Args:
         contacts: Bool array ``(T, n_legs)``, True = stance.
@@ -434,8 +581,10 @@ def tcs_episodes(
             For a quadruped trot use e.g. the diagonal pairs.
 
     Returns:
-        ``(times, values)``: episode start times in seconds (earliest lift-off) and TCS
-        values in ``[0, 1]``, both ``(n_episodes,)``, sorted by time.
+        ``(times, values, skipped)``: episode start times in seconds (earliest lift-off, or
+        the cycle start for an episode with a missing swing), TCS values in ``[0, 1]`` and
+        a bool array, True for episodes scored 0 because a leg did not swing; all
+        ``(n_episodes,)``, sorted by time.
 
     Raises:
         ValueError: On malformed ``contacts``, non-positive ``dt`` or invalid ``groups``.
@@ -444,45 +593,78 @@ def tcs_episodes(
     step = _validate_positive(dt, "dt")
     checked = _validate_groups(groups, table.shape[1])
     swings = [swing_intervals(table[:, leg]) for leg in range(table.shape[1])]
-    episodes = [
-        episode
-        for group in checked
-        for episode in _group_episodes(step_cycles(table[:, group[0]]), group, swings)
-    ]
-    if not episodes:
-        return np.zeros(0), np.zeros(0)
-    starts = np.array([onsets.min() for onsets, _ in episodes]) * step
-    values = np.array([_episode_tcs(onsets, offsets) for onsets, offsets in episodes])
+    cycles = [step_cycles(table[:, leg]) for leg in range(table.shape[1])]
+    pacemaker = max(range(table.shape[1]), key=lambda leg: (cycles[leg].shape[0], -leg))
+    records: list[tuple[int, float, bool]] = []
+    for group in checked:
+        reference = max(group, key=lambda leg: (cycles[leg].shape[0], -group.index(leg)))
+        records += _group_records(table, group, reference, cycles[reference], swings)
+        records += _silent_group_records(cycles[reference], cycles[pacemaker])
+    if not records:
+        return np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool)
+    starts = np.array([start for start, _, _ in records]) * step
+    values = np.array([value for _, value, _ in records])
+    skipped = np.array([missed for _, _, missed in records], dtype=bool)
     order = np.argsort(starts, kind="stable")
-    return starts[order], values[order]
+    return starts[order], values[order], skipped[order]
 
 
-def _group_episodes(
-    anchor_cycles: np.ndarray, group: list[int], swings: list[np.ndarray]
-) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Collect ``(onsets, offsets)`` sample indices of the group's swings per anchor cycle."""
-    episodes = []
-    for start, end in anchor_cycles:
-        chosen = [_swing_in_cycle(swings[leg], start, end, swings[group[0]]) for leg in group]
-        if any(swing is None for swing in chosen):
+def _group_records(
+    table: np.ndarray,
+    group: list[int],
+    reference: int,
+    reference_cycles: np.ndarray,
+    swings: list[np.ndarray],
+) -> list[tuple[int, float, bool]]:
+    """Score each reference cycle: ``(start sample, TCS, scored 0 for a missing swing)``."""
+    records = []
+    for start, end in reference_cycles:
+        chosen = [_swing_in_cycle(swings[leg], start, end, swings[reference]) for leg in group]
+        missing = [leg for leg, swing in zip(group, chosen, strict=True) if swing is None]
+        if any(_swing_cut_by_recording_end(table[:, leg], start, end) for leg in missing):
+            continue
+        if missing:
+            records.append((int(start), 0.0, True))
             continue
         bounds = np.array(chosen)
-        episodes.append((bounds[:, 0], bounds[:, 1]))
-    return episodes
+        records.append((int(bounds[:, 0].min()), _episode_tcs(bounds[:, 0], bounds[:, 1]), False))
+    return records
+
+
+def _silent_group_records(
+    reference_cycles: np.ndarray, pacemaker_cycles: np.ndarray
+) -> list[tuple[int, float, bool]]:
+    """Zero-scored episodes for the pacemaker's cycles in which the group did not cycle."""
+    candidates = pacemaker_cycles
+    if reference_cycles.shape[0] > 0:
+        candidates = pacemaker_cycles[1:-1]
+    records = []
+    for start, end in candidates:
+        overlaps = (reference_cycles[:, 0] < end) & (reference_cycles[:, 1] > start)
+        if not np.any(overlaps):
+            records.append((int(start), 0.0, True))
+    return records
+
+
+def _swing_cut_by_recording_end(column: np.ndarray, start: int, end: int) -> bool:
+    """Whether the leg lifts off in ``[start, end)`` and is still in swing when recording ends."""
+    liftoffs, touchdowns = step_events(column)
+    in_cycle = liftoffs[(liftoffs >= start) & (liftoffs < end)]
+    return in_cycle.size > 0 and (touchdowns.size == 0 or touchdowns[-1] < in_cycle[-1])
 
 
 def _swing_in_cycle(
-    leg_swings: np.ndarray, start: int, end: int, anchor_swings: np.ndarray
+    leg_swings: np.ndarray, start: int, end: int, reference_swings: np.ndarray
 ) -> np.ndarray | None:
-    """Pick the leg's swing lifting off in ``[start, end)``, preferring most anchor overlap."""
+    """Pick the leg's swing lifting off in ``[start, end)``, preferring most reference overlap."""
     candidates = leg_swings[(leg_swings[:, 0] >= start) & (leg_swings[:, 0] < end)]
     if candidates.shape[0] == 0:
         return None
     if candidates.shape[0] == 1:
         return candidates[0]
-    # The anchor's own swing in this cycle is the one that ends at the cycle's end.
-    anchor = anchor_swings[anchor_swings[:, 1] == end][0]
-    overlap = np.minimum(candidates[:, 1], anchor[1]) - np.maximum(candidates[:, 0], anchor[0])
+    # The reference's own swing in this cycle is the one that ends at the cycle's end.
+    own = reference_swings[reference_swings[:, 1] == end][0]
+    overlap = np.minimum(candidates[:, 1], own[1]) - np.maximum(candidates[:, 0], own[0])
     return candidates[int(np.argmax(overlap))]
 
 
@@ -498,8 +680,9 @@ def tripod_coordination_strength(
 ) -> float:
     """Return the mean tripod coordination strength (TCS) over all episodes of all groups.
 
-    See :func:`tcs_episodes` for the definition (Wosnitza et al. 2013) and how swing
-    episodes are grouped. 1 means every group's legs swing exactly together.
+    See :func:`tcs_episode_records` for the definition (Wosnitza et al. 2013) and how swing
+    episodes are grouped. 1 means every group's legs swing exactly together; an episode in
+    which a leg does not swing counts as 0.
 
     Args:
         contacts: Bool array ``(T, n_legs)``, True = stance.
@@ -507,14 +690,39 @@ def tripod_coordination_strength(
         groups: Leg-index groups; defaults to the hexapod tripods ``((0, 4, 2), (3, 1, 5))``.
 
     Returns:
-        Mean TCS in ``[0, 1]``, or NaN when no group has a complete episode (e.g. the
-        recording is shorter than one step cycle); NaN is data-dependent, not an error.
+        Mean TCS in ``[0, 1]``, or NaN when there is no episode at all (no grouped leg
+        completed a step cycle, e.g. the recording is shorter than one step cycle or no
+        leg steps); NaN is data-dependent, not an error.
 
     Raises:
         ValueError: On malformed ``contacts``, non-positive ``dt`` or invalid ``groups``.
     """
-    _, values = tcs_episodes(contacts, dt, groups)
-    return float(values.mean()) if values.size else float("nan")
+    return tcs_summary(contacts, dt, groups)["tcs"]
+
+
+def tcs_summary(
+    contacts: np.ndarray, dt: float, groups: Sequence[Sequence[int]] = HEXAPOD_TRIPODS
+) -> dict[str, float | int]:
+    """Return the mean TCS with the number of episodes behind it.
+
+    Args:
+        contacts: Bool array ``(T, n_legs)``, True = stance.
+        dt: Sample interval in seconds.
+        groups: Leg-index groups; defaults to the hexapod tripods.
+
+    Returns:
+        ``{"tcs": mean TCS (NaN without episodes), "tcs_episodes": number of episodes,
+        "tcs_skipped": number of those scored 0 because a leg did not swing}``.
+
+    Raises:
+        ValueError: On malformed ``contacts``, non-positive ``dt`` or invalid ``groups``.
+    """
+    _, values, skipped = tcs_episode_records(contacts, dt, groups)
+    return {
+        "tcs": float(values.mean()) if values.size else float("nan"),
+        "tcs_episodes": int(values.size),
+        "tcs_skipped": int(np.count_nonzero(skipped)),
+    }
 
 
 def max_legs_in_swing(contacts: np.ndarray) -> int:
@@ -678,6 +886,36 @@ def rms_deg(angles: np.ndarray, about_mean: bool = False) -> float | np.ndarray:
     return float(rms) if rms.ndim == 0 else rms
 
 
+def attitude_summary(roll: np.ndarray, pitch: np.ndarray) -> dict[str, float]:
+    """Summarise body roll and pitch: RMS about level, RMS about the mean, and mean tilt.
+
+    The RMS about level mixes a constant tilt with oscillation; the RMS about the mean
+    (the standard deviation) is the oscillation alone and the mean is the tilt alone, so
+    ``rms_about_level**2 == rms_about_mean**2 + mean**2``.
+
+    Args:
+        roll: Roll angles in radians, ``(T,)``.
+        pitch: Pitch angles in radians, ``(T,)``.
+
+    Returns:
+        Dict with ``rms_roll_deg``, ``rms_pitch_deg`` (about level),
+        ``rms_roll_about_mean_deg``, ``rms_pitch_about_mean_deg``, ``mean_roll_deg`` and
+        ``mean_pitch_deg``, all in degrees.
+
+    Raises:
+        ValueError: If an input is empty, not 1-D or not finite.
+    """
+    angles = {"roll": _validate_series(roll, "roll"), "pitch": _validate_series(pitch, "pitch")}
+    summary: dict[str, float] = {}
+    for name, values in angles.items():
+        summary[f"rms_{name}_deg"] = rms_deg(values)
+    for name, values in angles.items():
+        summary[f"rms_{name}_about_mean_deg"] = rms_deg(values, about_mean=True)
+    for name, values in angles.items():
+        summary[f"mean_{name}_deg"] = float(np.degrees(values.mean()))
+    return summary
+
+
 # --------------------------------------------------------------------------- falls
 
 
@@ -751,7 +989,8 @@ def gait_summary(
     groups: Sequence[Sequence[int]] = HEXAPOD_TRIPODS,
     reference: int = 0,
     min_run_s: float = 0.0,
-) -> dict[str, float | int | list[float]]:
+    expected_phases: Sequence[float] | None = None,
+) -> dict[str, float | int | list[float] | list[int]]:
     """Summarise a run's gait and body motion as a plain dict.
 
     The first ``warmup_s`` seconds are discarded from every series before any metric is
@@ -770,12 +1009,21 @@ def gait_summary(
         reference: Reference leg for the phases.
         min_run_s: Stance and swing runs shorter than this are contact chatter
             and are removed before the gait metrics (see :func:`debounce_contacts`).
+        expected_phases: The touch-down phase each leg should keep relative to
+            ``reference``, ``(n_legs,)``; when given, the phase-error keys are added.
 
     Returns:
-        Dict with keys ``duration_s``, ``tcs`` (NaN without a complete episode),
-        ``duty_factor`` and ``leg_phases`` (lists, one per leg), ``max_legs_in_swing``,
-        ``speed_m_s``, ``speed_bl_s``, ``heading_drift_deg``, ``rms_roll_deg``,
-        ``rms_pitch_deg`` (RMS about level) and ``falls``.
+        Dict with keys ``duration_s``, ``tcs`` (NaN without an episode), ``tcs_episodes``
+        and ``tcs_skipped`` (see :func:`tcs_summary`), ``duty_factor`` and ``leg_phases``
+        (lists, one per leg), ``max_legs_in_swing``, ``speed_m_s``, ``speed_bl_s``,
+        ``heading_drift_deg``, the attitude keys of :func:`attitude_summary`
+        (``rms_roll_deg`` and ``rms_pitch_deg`` about level, ``rms_roll_about_mean_deg``,
+        ``rms_pitch_about_mean_deg``, ``mean_roll_deg``, ``mean_pitch_deg``) and ``falls``.
+        With ``expected_phases`` also (see :func:`leg_phase_errors`):
+        ``max_leg_phase_error`` (worst per-cycle error of any leg), ``leg_phase_error``
+        (each leg's worst per-cycle error), ``leg_phase_resultant`` (each leg's resultant
+        length), ``legs_without_touchdowns`` (leg indices) and ``phase_cycles`` (reference
+        cycles measured).
 
     Raises:
         ValueError: On malformed or mismatched inputs, or a warm-up that leaves fewer than
@@ -788,18 +1036,31 @@ def gait_summary(
     rpy = roll_pitch_yaw(quat)
     speed = forward_speed(com, dt, initial_heading(quat))
     height = -np.inf if min_height is None else min_height
-    return {
+    phase_keys = {} if expected_phases is None else _phase_error_keys(
+        leg_phase_errors(contacts, dt, expected_phases, reference)
+    )
+    return phase_keys | {
         "duration_s": (contacts.shape[0] - 1) * dt,
-        "tcs": tripod_coordination_strength(contacts, dt, groups),
+        **tcs_summary(contacts, dt, groups),
         "duty_factor": duty_factor(contacts).tolist(),
         "leg_phases": leg_phases(contacts, dt, reference).tolist(),
         "max_legs_in_swing": max_legs_in_swing(contacts),
         "speed_m_s": speed,
         "speed_bl_s": speed_body_lengths(speed, body_length),
         "heading_drift_deg": heading_drift_deg(quat),
-        "rms_roll_deg": rms_deg(rpy[:, 0]),
-        "rms_pitch_deg": rms_deg(rpy[:, 1]),
+        **attitude_summary(rpy[:, 0], rpy[:, 1]),
         "falls": count_falls(com[:, 2], body_up_z(quat), height, max_tilt_deg),
+    }
+
+
+def _phase_error_keys(errors: LegPhaseErrors) -> dict[str, float | int | list[float] | list[int]]:
+    """The gait-summary entries of a :class:`LegPhaseErrors`."""
+    return {
+        "max_leg_phase_error": float(errors.worst.max()),
+        "leg_phase_error": errors.worst.tolist(),
+        "leg_phase_resultant": errors.resultant.tolist(),
+        "legs_without_touchdowns": errors.without_touchdowns,
+        "phase_cycles": errors.n_cycles,
     }
 
 

@@ -229,29 +229,14 @@ def gait_metrics(prepared: PreparedRun, result: RunResult) -> dict[str, Any]:
     }
     warmup = min(config.warmup_s, max(0.0, rec.time[-1] - 2 * config.record_dt))  # type: ignore[arg-type]
     if len(rec) >= 3:
+        expected = (gait_offsets(config.gait) - gait_offsets(config.gait)[0]) % 1.0
         summary = gait_summary(
             rec.foot_contact, rec.body_pos, rec.body_quat, config.record_dt,  # type: ignore[arg-type]
             spec.body_length, warmup_s=warmup, min_height=0.5 * spec.standing_height,
             min_run_s=0.06 * config.period_s,  # type: ignore[operator]
+            expected_phases=expected,
         )
-        expected = (gait_offsets(config.gait) - gait_offsets(config.gait)[0]) % 1.0
-        measured = np.array(summary["leg_phases"])
-        error = np.abs((measured - expected + 0.5) % 1.0 - 0.5)
-        metrics.update(
-            speed_m_per_s=summary["speed_m_s"],
-            speed_bl_per_s=summary["speed_bl_s"],
-            tcs=summary["tcs"],
-            duty_factor=dict(zip(LEG_NAMES, summary["duty_factor"], strict=True)),
-            leg_phases=dict(zip(LEG_NAMES, summary["leg_phases"], strict=True)),
-            expected_leg_phases=dict(zip(LEG_NAMES, expected.tolist(), strict=True)),
-            max_leg_phase_error=float(np.nanmax(error)) if np.isfinite(error).any() else None,
-            max_legs_in_swing=summary["max_legs_in_swing"],
-            falls=summary["falls"],
-            rms_roll_deg=summary["rms_roll_deg"],
-            rms_pitch_deg=summary["rms_pitch_deg"],
-            heading_drift_deg=summary["heading_drift_deg"],
-            measured_from_s=warmup,
-        )
+        metrics.update(_summary_metrics(summary, expected), measured_from_s=warmup)
     k_joint = spec.joints.servo_kp + spec.joints.spring_k
     inertia = model_joint_inertia(prepared.hexapod.model, "L2_ThC",
                                   spec.units.mass * spec.units.length**2)
@@ -265,6 +250,38 @@ def gait_metrics(prepared: PreparedRun, result: RunResult) -> dict[str, Any]:
     if isinstance(config, HexapodCpgStepConfig):
         metrics.update(_step_metrics(config, spec, rec))
     return json_clean(metrics)
+
+
+def _summary_metrics(summary: dict[str, Any], expected: np.ndarray) -> dict[str, Any]:
+    """The gait-summary entries of metrics.json, per-leg lists keyed by leg name."""
+    def by_leg(values: list[float]) -> dict[str, float]:
+        return dict(zip(LEG_NAMES, values, strict=True))
+
+    return {
+        "speed_m_per_s": summary["speed_m_s"],
+        "speed_bl_per_s": summary["speed_bl_s"],
+        "tcs": summary["tcs"],
+        "tcs_episodes": summary["tcs_episodes"],
+        "tcs_skipped": summary["tcs_skipped"],
+        "duty_factor": by_leg(summary["duty_factor"]),
+        "leg_phases": by_leg(summary["leg_phases"]),
+        "expected_leg_phases": by_leg(expected.tolist()),
+        # Worst per-cycle touch-down phase error of any leg (0.5 for a missed step).
+        "max_leg_phase_error": summary["max_leg_phase_error"],
+        "leg_phase_error": by_leg(summary["leg_phase_error"]),
+        "leg_phase_resultant": by_leg(summary["leg_phase_resultant"]),
+        "legs_without_touchdowns": [LEG_NAMES[leg] for leg in summary["legs_without_touchdowns"]],
+        "phase_cycles": summary["phase_cycles"],
+        "max_legs_in_swing": summary["max_legs_in_swing"],
+        "falls": summary["falls"],
+        "rms_roll_deg": summary["rms_roll_deg"],
+        "rms_pitch_deg": summary["rms_pitch_deg"],
+        "rms_roll_about_mean_deg": summary["rms_roll_about_mean_deg"],
+        "rms_pitch_about_mean_deg": summary["rms_pitch_about_mean_deg"],
+        "mean_roll_deg": summary["mean_roll_deg"],
+        "mean_pitch_deg": summary["mean_pitch_deg"],
+        "heading_drift_deg": summary["heading_drift_deg"],
+    }
 
 
 def _step_metrics(config: HexapodCpgStepConfig, spec: HexapodSpec, rec: Any) -> dict[str, Any]:

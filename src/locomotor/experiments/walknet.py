@@ -235,6 +235,8 @@ def walk_metrics(prepared: PreparedWalknet, result: RunResult) -> dict[str, Any]
         speed_bl_per_s=summary["speed_bl_s"],
         path_speed_bl_per_s=None if path is None else path / spec.body_length,
         tcs=summary["tcs"],
+        tcs_episodes=summary["tcs_episodes"],
+        tcs_skipped=summary["tcs_skipped"],
         falls=summary["falls"],
         max_legs_in_swing=summary["max_legs_in_swing"],
         duty_factor=dict(zip(LEG_NAMES, summary["duty_factor"], strict=True)),
