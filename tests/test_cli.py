@@ -159,3 +159,203 @@ def test_without_gl_the_run_says_how_to_get_it_and_writes_the_rest(tmp_path, cap
     metrics = json.loads((out / "metrics.json").read_text())
     assert "video not written" in metrics["notes"][0]
     assert (out / "stepping_diagram.png").exists()
+
+
+# --------------------------------------------------------------------------------------------
+# Exit statuses and errors of the command, run as a user runs it: a separate process.
+# --------------------------------------------------------------------------------------------
+QUICK = ["--set", "duration=0.3", "--set", "warmup_s=0.1", "--no-progress"]
+
+
+def locomotor(cwd, *args, inject=None):
+    """Run the command in a process of its own (``inject``: Python run before it starts)."""
+    import subprocess
+    import sys
+
+    start = "import sys; from locomotor.cli import main; sys.exit(main(sys.argv[1:]))"
+    code = start if inject is None else inject + "\n" + start
+    done = subprocess.run([sys.executable, "-c", code, *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=300)
+    return done.returncode, done.stdout, done.stderr
+
+
+def assert_declares_its_outputs(experiment_id, out):
+    """Every file the run wrote is one of its declared outputs (what --overwrite removes)."""
+    from locomotor.experiments.output import check_out_dir
+    from locomotor.experiments.registry import get
+
+    written = sorted(p for p in out.rglob("*") if p.is_file())
+    assert written and check_out_dir(out, True, get(experiment_id).outputs) == written
+
+
+def error_line(stderr):
+    lines = [line for line in stderr.splitlines() if line.startswith("locomotor:")]
+    assert len(lines) == 1, stderr
+    assert "Traceback" not in stderr
+    return lines[0]
+
+
+def test_a_negative_seed_is_refused_by_name_before_anything_is_written(tmp_path):
+    code, _, stderr = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--seed", "-1",
+                                "--out", "run", *QUICK)
+    assert code == 2
+    line = error_line(stderr)
+    assert "--seed -1" in line and "integer >= 0" in line
+    assert not (tmp_path / "run").exists()
+    code, _, stderr = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--seed", "one")
+    assert code == 2
+    assert "--seed" in error_line(stderr) and "'one'" in stderr
+
+
+def test_a_tuple_with_an_empty_item_is_refused(tmp_path):
+    for value in ("0.8,,0.2", "0.8,0.2,"):
+        code, _, stderr = locomotor(tmp_path, "run", "sns-strain-filter-v1", "--out", "run",
+                                    "--set", f"ramp_durations_s={value}", "--no-progress")
+        assert code == 2, value
+        line = error_line(stderr)
+        assert f"ramp_durations_s={value}:" in line and "empty" in line
+        assert not (tmp_path / "run").exists()
+    from locomotor.experiments import sns_signals
+    from locomotor.experiments.config import ConfigError, apply_overrides
+
+    with pytest.raises(ConfigError, match="item 1 of 1 is empty"):
+        apply_overrides(sns_signals.SnsStrainFilterConfig(), ["ramp_durations_s="], "x")
+
+
+def test_an_out_folder_that_is_a_file_or_lies_under_one_is_refused(tmp_path):
+    (tmp_path / "file").write_text("mine\n")
+    for out in ("file", "file/run"):
+        code, _, stderr = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--out", out, *QUICK)
+        assert code == 2
+        assert f"--out {out}:" in error_line(stderr)
+    assert (tmp_path / "file").read_text() == "mine\n"
+
+
+def test_an_earlier_run_is_refused_and_overwrite_replaces_only_its_files(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    earlier = {"config.json": '{"seed": 0}', "metrics.json": "{}", "video.mp4": "a video"}
+    for name, text in earlier.items():
+        (out / name).write_text(text)
+    code, _, stderr = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--out", "run", *QUICK)
+    assert code == 2
+    assert "--out run:" in error_line(stderr) and "--overwrite" in stderr
+    assert {p.name: p.read_text() for p in out.iterdir()} == earlier  # untouched
+    # A file no run writes: --overwrite refuses rather than delete it.
+    (out / "notes.txt").write_text("mine\n")
+    code, _, stderr = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--out", "run",
+                                "--overwrite", *QUICK)
+    assert code == 2
+    assert "notes.txt" in error_line(stderr)
+    assert (out / "notes.txt").exists() and (out / "video.mp4").exists()
+    (out / "notes.txt").unlink()
+    code, _, _ = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--out", "run", "--overwrite",
+                           "--seed", "3", *QUICK)
+    assert code == 0
+    assert not (out / "video.mp4").exists()  # the stale video is gone
+    assert json.loads((out / "config.json").read_text())["seed"] == 3
+    assert json.loads((out / "metrics.json").read_text())["sim_seconds"] == pytest.approx(0.3)
+    assert_declares_its_outputs("hexapod-cpg-v1", out)
+
+
+def test_overwrite_keeps_the_earlier_run_when_the_new_one_is_refused(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    for name in ("config.json", "metrics.json", "video.mp4"):
+        (out / name).write_text("earlier\n")
+    code, _, stderr = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--out", "run",
+                                "--overwrite", "--set", "duration=0.1", "--set", "warmup_s=0.1")
+    assert code == 2
+    assert "warmup_s" in error_line(stderr)
+    assert sorted(p.name for p in out.iterdir()) == ["config.json", "metrics.json", "video.mp4"]
+
+
+def test_a_campaign_resumes_in_its_folder_without_overwrite(tmp_path):
+    from locomotor.experiments import climb_learn
+    from locomotor.experiments.config import apply_overrides
+    from locomotor.experiments.output import start_run
+
+    settings = ["trials=1", "max_events=2", "attempt_cycles=1"]
+    config = apply_overrides(climb_learn.ClimbLearnConfig(), settings, "climb-learn-v1")
+    out = start_run(tmp_path / "campaign", config, 4)  # as a killed campaign leaves it
+    (out / "trials.jsonl").write_text("")
+    overrides = [arg for setting in settings for arg in ("--set", setting)]
+    code, stdout, stderr = locomotor(tmp_path, "run", "climb-learn-v1", "--out", "campaign",
+                                     "--seed", "4", "--no-progress", *overrides)
+    assert code == 0, stderr
+    assert '"trials_run_this_call": 1' in stdout
+    assert len((out / "trials.jsonl").read_text().splitlines()) == 1
+    assert_declares_its_outputs("climb-learn-v1", out)
+
+
+@pytest.mark.parametrize(("raised", "code", "words"), ids=["failure", "unstable"], argvalues=[
+    ("RuntimeError('no room\\nleft on the device')", 4,
+     ["hexapod-cpg-v1 failed", "RuntimeError: no room left on the device",
+      "not an input error"]),
+    ("SimulationUnstable(0.25, 'in a walk it learns from')", 3,
+     ["simulation unstable at t = 0.2500 s: in a walk it learns from"]),
+])
+def test_a_failure_after_the_start_is_not_bad_input(tmp_path, raised, code, words):
+    broken_plots = (
+        "from locomotor.experiments import hexapod_cpg\n"
+        "from locomotor.sim.loop import SimulationUnstable\n"
+        "def write_plots(*args):\n"
+        f"    raise {raised}\n"
+        "hexapod_cpg.write_plots = write_plots"
+    )
+    status, _, stderr = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--out", "run", *QUICK,
+                                  inject=broken_plots)
+    assert status == code
+    line = error_line(stderr)
+    for word in [*words, "what was recorded until then is in run"]:
+        assert word in line
+    assert (tmp_path / "run" / "config.json").exists()
+    assert (tmp_path / "run" / "timeseries.npz").exists()
+
+
+def test_sns_walk_unstable_in_its_warm_up_exits_3_with_what_was_recorded(tmp_path):
+    nan_after_half_a_second = (
+        "import numpy as np\n"
+        "from locomotor.experiments import sns_walk\n"
+        "step = sns_walk.SnsWalker.step\n"
+        "def failing(self, observation, dt):\n"
+        "    command = step(self, observation, dt)\n"
+        "    return command * np.nan if observation.time >= 0.5 else command\n"
+        "sns_walk.SnsWalker.step = failing"
+    )
+    code, _, stderr = locomotor(tmp_path, "run", "sns-walk-v1", "--out", "run", "--set",
+                                "duration=2", "--set", "warmup_s=1", "--no-progress",
+                                inject=nan_after_half_a_second)
+    assert code == 3, stderr
+    assert "t = 0.50" in stderr and "Traceback" not in stderr
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert "BADCTRL" in metrics["unstable"]
+    assert metrics["tcs"] is None and metrics["speed_m_per_s"] is None
+    with np.load(tmp_path / "run" / "timeseries.npz") as series:
+        assert 0.45 <= series["time"][-1] <= 0.501
+    assert_declares_its_outputs("sns-walk-v1", tmp_path / "run")
+
+
+def test_overwrite_removes_a_runs_subfolders_only_when_they_hold_only_its_files(tmp_path):
+    from locomotor.experiments.config import ConfigError
+    from locomotor.experiments.output import check_out_dir, remove_files
+    from locomotor.experiments.registry import run_outputs
+
+    out = tmp_path / "campaign"
+    (out / "memory").mkdir(parents=True)
+    for name in ("config.json", "metrics.json", "trials.jsonl", "memory/memory.json",
+                 "memory/readout.npz"):
+        (out / name).write_text("{}")
+    (out / "memory" / "draft.txt").write_text("mine")
+    with pytest.raises(ConfigError, match="memory/draft.txt"):
+        check_out_dir(out, True, run_outputs())
+    # Resuming needs no --overwrite; another experiment's folder is an earlier run.
+    assert check_out_dir(out, False, run_outputs(), resumes_from="trials.jsonl") == []
+    with pytest.raises(ConfigError, match="earlier run"):
+        check_out_dir(out, False, run_outputs())
+    (out / "memory" / "draft.txt").unlink()
+    remove_files(out, check_out_dir(out, True, run_outputs()))
+    assert out.is_dir() and not any(out.iterdir())
+    # A folder that holds no run is left as it is, with or without --overwrite.
+    (out / "notes.txt").write_text("mine")
+    assert check_out_dir(out, True, run_outputs()) == []

@@ -36,6 +36,8 @@ def test_it_walks_forward_at_the_papers_pace(forward):
     assert 0.0375 <= metrics["speed_m_per_s"] <= 0.0625  # 5 cm/s within 25%
     assert 1.6 <= metrics["step_period_s"] <= 2.4  # 2 s within 20%
     assert 0.6 <= metrics["tcs"] <= 0.85
+    # Every step episode counts (README: 54, none with a leg that did not swing).
+    assert metrics["tcs_episodes"] >= 45 and metrics["tcs_skipped"] == 0
     assert abs(metrics["heading_drift_deg"]) < 20
 
 
@@ -136,3 +138,30 @@ def test_a_curve_turns_the_way_the_rotation_command_says():
 def test_bad_commands_are_refused(settings, field):
     with pytest.raises(ConfigError, match=field):
         sns_walk.SnsWalkConfig(**settings)
+
+
+def test_a_walk_unstable_before_its_warm_up_ends_reports_what_it_has(forward, tmp_path,
+                                                                      monkeypatch):
+    # NaN commands from 0.5 s on, in a run whose warm-up ends at 1 s: MuJoCo refuses them,
+    # the run stops, and the metrics of the walk after the warm-up cannot exist.
+    step = sns_walk.SnsWalker.step
+
+    def failing_step(self, observation, dt):
+        command = step(self, observation, dt)
+        return command * np.nan if observation.time >= 0.5 else command
+
+    monkeypatch.setattr(sns_walk.SnsWalker, "step", failing_step)
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
+    config = sns_walk.SnsWalkConfig(duration=2.0, warmup_s=1.0)
+    metrics = sns_walk.run(config, RunOptions(out_dir=tmp_path / "run", progress=False))
+    assert "t = 0.5000" in metrics["unstable"] and "BADCTRL" in metrics["unstable"]
+    _, healthy = forward
+    assert metrics.keys() == healthy.keys()  # the same report, with what is missing None
+    for key in sns_walk.MEASURED_KEYS:
+        assert metrics[key] is None, key
+    assert metrics["sim_seconds"] == pytest.approx(0.51)
+    assert metrics["ctr_reflex_r_squared"] == healthy["ctr_reflex_r_squared"]
+    written = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert written["unstable"] == metrics["unstable"] and written["tcs"] is None
+    with np.load(tmp_path / "run" / "timeseries.npz") as series:
+        assert series["time"][-1] == pytest.approx(0.5)

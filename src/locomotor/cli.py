@@ -6,7 +6,21 @@ import argparse
 import json
 import os
 import sys
+import traceback
+import typing
 from pathlib import Path
+
+# Only the standard library: MuJoCo must not be imported before the GL backend is chosen.
+from locomotor.experiments.config import ConfigError
+
+if typing.TYPE_CHECKING:
+    from locomotor.experiments.registry import Experiment
+
+# Exit statuses (documented in main's docstring and the README).
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_UNSTABLE = 3
+EXIT_RUN_FAILED = 4
 
 
 def _select_gl_backend() -> None:
@@ -19,8 +33,16 @@ def _select_gl_backend() -> None:
         os.environ["MUJOCO_GL"] = "egl"
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors on one line like every other error of the command."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        """Print ``message`` on one line and exit with the bad-input status."""
+        self.exit(EXIT_BAD_INPUT, f"locomotor: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="locomotor", description="Neural locomotion control of simulated legged robots."
     )
     commands = parser.add_subparsers(dest="command", required=True)
@@ -31,7 +53,10 @@ def _parser() -> argparse.ArgumentParser:
                      help="output folder (default runs/ID)")
     run.add_argument("--set", dest="overrides", action="append", default=[],
                      metavar="KEY=VALUE", help="override a config key (repeatable)")
-    run.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    run.add_argument("--seed", type=int, default=0, help="random seed, an integer >= 0 "
+                     "(default 0)")
+    run.add_argument("--overwrite", action="store_true",
+                     help="replace the files of an earlier run in --out (only those)")
     run.add_argument("--video", action="store_true", help="also write video.mp4")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     show = commands.add_parser("show", help="print an experiment's default config")
@@ -46,48 +71,117 @@ _NOT_IN_SUMMARY = {"sim_seconds", "wall_seconds", "body_length_m", "measured_fro
 
 def _fail(message: str) -> int:
     print(f"locomotor: error: {message}", file=sys.stderr)
-    return 2
+    return EXIT_BAD_INPUT
+
+
+def _one_line(error: BaseException) -> str:
+    text = " ".join(str(error).split())
+    return f"{type(error).__name__}: {text}" if text else type(error).__name__
+
+
+def _recorded(folder: Path | None) -> str:
+    """Where what a stopped run recorded is (``folder``: None if it had not started)."""
+    if folder is None:
+        return "nothing was written"
+    return f"what was recorded until then is in {folder}"
+
+
+def _run_failed(experiment_id: str, error: Exception, folder: Path | None) -> int:
+    """Report a run that failed for another reason than its input: one line, status 4."""
+    if os.environ.get("LOCOMOTOR_DEBUG", "") not in ("", "0"):
+        traceback.print_exception(error, file=sys.stderr)
+    print(f"locomotor: error: {experiment_id} failed ({_one_line(error)}); this is not an "
+          f"input error; {_recorded(folder)} (LOCOMOTOR_DEBUG=1 shows the traceback)",
+          file=sys.stderr)
+    return EXIT_RUN_FAILED
+
+
+def _unstable(message: str, folder: Path | None) -> int:
+    print(f"locomotor: {message}; {_recorded(folder)}", file=sys.stderr)
+    return EXIT_UNSTABLE
+
+
+def _check_seed(seed: int) -> None:
+    if seed < 0:
+        raise ConfigError(f"--seed {seed}: expected an integer >= 0 (the seed of every "
+                          "random number the run draws)")
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit status (0 ok, 2 bad input, 3 unstable run)."""
+    """Entry point; returns the exit status.
+
+    Exit statuses:
+        0: The run finished; its files are in ``--out``.
+        2: Bad input (an unknown id or key, an ill-typed or out-of-range value or seed, an
+            ``--out`` that is a file or holds an earlier run): one line naming it, found
+            before anything was written.
+        3: The simulation went unstable; the message names the time, and what was
+            recorded until then is kept (``metrics.json`` names the instability, and what
+            could not be measured is null).
+        4: The run failed, and not for its input (the code, the system, a file it could
+            not write): one line saying what failed and where what was recorded until
+            then is, or that nothing was written (``LOCOMOTOR_DEBUG=1`` adds the
+            traceback).
+    """
     _select_gl_backend()
     args = _parser().parse_args(argv)
-    from locomotor.experiments.config import ConfigError, apply_overrides, to_jsonable
-    from locomotor.experiments.registry import RunOptions, experiments, get
+    from locomotor.experiments.config import to_jsonable
+    from locomotor.experiments.registry import experiments, get
 
     if args.command == "list":
         for experiment_id, experiment in experiments().items():
             print(f"{experiment_id:24s} {experiment.description}")
-        return 0
+        return EXIT_OK
     try:
         experiment = get(args.id)
     except ConfigError as error:
         return _fail(str(error))
     if args.command == "show":
         print(json.dumps(to_jsonable(experiment.default_config), indent=2))
-        return 0
+        return EXIT_OK
+    return _run(experiment, args)
+
+
+def _run(experiment: Experiment, args: argparse.Namespace) -> int:
+    """Check everything, run ``experiment`` and map what happened to the exit status."""
+    from locomotor.experiments.config import apply_overrides
+    from locomotor.experiments.output import check_out_dir, remove_files, watch_run
+    from locomotor.experiments.registry import RunOptions, run_outputs
+    from locomotor.sim.loop import SimulationUnstable
+
+    out_dir = args.out if args.out is not None else Path("runs") / experiment.id
     try:
+        _check_seed(args.seed)
         config = apply_overrides(experiment.default_config, args.overrides, experiment.id)
+        earlier = check_out_dir(out_dir, args.overwrite, run_outputs(), experiment.resumes_from)
+        options = RunOptions(out_dir=out_dir, seed=args.seed, video=args.video,
+                             progress=not args.no_progress)
     except ConfigError as error:
         return _fail(str(error))
-    out_dir = args.out if args.out is not None else Path("runs") / experiment.id
-    options = RunOptions(out_dir=out_dir, seed=args.seed, video=args.video,
-                         progress=not args.no_progress)
-    try:
-        metrics = experiment.run(config, options)
-    except (ConfigError, ValueError) as error:
-        if out_dir.exists() and not any(out_dir.iterdir()):
-            out_dir.rmdir()
-        return _fail(str(error))
+    except Exception as error:  # a check that failed for another reason than the input
+        return _run_failed(experiment.id, error, None)
+    # An earlier run's files go once the new run's checks have passed, when it starts;
+    # an experiment that resumes reads its folder before that, so they go first.
+    clear_first = experiment.resumes_from is not None
+    with watch_run(None if clear_first else lambda: remove_files(out_dir, earlier)) as watch:
+        try:
+            if clear_first:
+                remove_files(out_dir, earlier)
+            metrics = experiment.run(config, options)
+        except ConfigError as error:
+            if watch.folder is None:
+                return _fail(str(error))
+            return _run_failed(experiment.id, error, watch.folder)
+        except SimulationUnstable as error:  # raised where no recording is left to measure
+            return _unstable(str(error), watch.folder)
+        except Exception as error:  # any other failure: one line, not a traceback
+            return _run_failed(experiment.id, error, watch.folder)
     if metrics.get("unstable"):
-        print(f"locomotor: {metrics['unstable']}; what was recorded until then is in {out_dir}",
-              file=sys.stderr)
-        return 3
+        return _unstable(metrics["unstable"], out_dir)
     summary = {k: v for k, v in metrics.items()
                if isinstance(v, int | float | bool) and k not in _NOT_IN_SUMMARY}
     print(f"{experiment.id}: wrote {out_dir} {json.dumps(summary)}")
-    return 0
+    return EXIT_OK
 
 
 if __name__ == "__main__":

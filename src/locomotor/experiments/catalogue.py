@@ -14,6 +14,11 @@ from locomotor.experiments import (
 )
 from locomotor.experiments.registry import Experiment, register
 
+# What each run writes (``--overwrite`` removes only these; see Experiment.outputs).
+_RUN = ("config.json", "metrics.json")
+_WALK = (*_RUN, "model.xml", "timeseries.npz", "stepping_diagram.png", "video.mp4")
+_CLIMB = (*_RUN, "trials.jsonl", "trajectories.png", "joint_traces.png")
+
 register(
     Experiment(
         id="hexapod-cpg-v1",
@@ -21,6 +26,7 @@ register(
         "tetrapod or wave gait)",
         default_config=hexapod_cpg.HexapodCpgConfig(),
         run=hexapod_cpg.run,
+        outputs=(*_WALK, "joint_traces.png", "com_path.png", "attitude.png"),
     )
 )
 register(
@@ -29,6 +35,7 @@ register(
         description="The unadapted CPG walker facing a single step (default 0.9 mm for the fly)",
         default_config=hexapod_cpg.HexapodCpgStepConfig(),
         run=hexapod_cpg.run,
+        outputs=(*_WALK, "joint_traces.png", "com_path.png", "attitude.png"),
     )
 )
 register(
@@ -37,6 +44,8 @@ register(
         description="Mushroom-body reservoir: LMS read-outs of Arena 2017 figs. 3 and 4",
         default_config=mb_readout.MbReadoutConfig(),
         run=mb_readout.run,
+        outputs=(*_RUN, "readout_fig3.npz", "readout_fig4.npz", "windows.npz",
+                 "mse.png", "target_vs_output.png", "raster.png", "interpolation.png"),
     )
 )
 register(
@@ -46,6 +55,7 @@ register(
         "networks, coordination rules and attitude control switchable",
         default_config=walknet.WalknetConfig(),
         run=walknet.run,
+        outputs=(*_WALK, "events.json", "attitude.png", "leg_phases.png"),
     )
 )
 register(
@@ -55,6 +65,8 @@ register(
         "vs on over uneven terrain (same start and seed)",
         default_config=walknet_compare.WalknetCompareConfig(),
         run=walknet_compare.run,
+        outputs=(*_RUN, *(f"{arm}_events.json" for arm in walknet_compare.ARMS),
+                 "rules_comparison.png", "attitude_comparison.png"),
     )
 )
 register(
@@ -64,6 +76,7 @@ register(
         "of increasing loading rate; peak encodes the rate, constant load adapts away",
         default_config=sns_signals.SnsStrainFilterConfig(),
         run=sns_signals.run_strain_filter,
+        outputs=(*_RUN, "traces.npz", "strain_responses.png", "peak_vs_loading_rate.png"),
     )
 )
 register(
@@ -73,6 +86,7 @@ register(
         "extension/flexion at two speeds; each population responds only to its own quantity",
         default_config=sns_signals.SnsProprioceptionConfig(),
         run=sns_signals.run_proprioception,
+        outputs=(*_RUN, "traces.npz", "proprioception.png"),
     )
 )
 register(
@@ -82,6 +96,7 @@ register(
         "brief, sparse and tonic flex commands (paper fig. 5)",
         default_config=sns_joint.SnsJointConfig(),
         run=sns_joint.run,
+        outputs=(*_RUN, "traces.npz", "joint_response.png", "joint_response_commands.png"),
     )
 )
 register(
@@ -91,6 +106,8 @@ register(
         "translation / rotation commands; speed, period, TCS, per-leg FTi and load patterns",
         default_config=sns_walk.SnsWalkConfig(),
         run=sns_walk.run,
+        outputs=(*_WALK, "wiring.txt", "com_path.png", "joint_traces.png",
+                 "load_and_strain.png"),
     )
 )
 register(
@@ -100,6 +117,9 @@ register(
         "over a campaign of trials on one step, logged and resumable",
         default_config=climb_learn.ClimbLearnConfig(),
         run=climb_learn.run,
+        outputs=(*_RUN, "trials.jsonl", "reward_distribution.png", "best_profiles.png",
+                 "memory/memory.json", "memory/readout.npz"),
+        resumes_from="trials.jsonl",
     )
 )
 register(
@@ -109,6 +129,7 @@ register(
         "(memory=none): randomised trials, success rate, COM and leg-tip trajectories",
         default_config=climb_test.ClimbTestConfig(),
         run=climb_test.run,
+        outputs=_CLIMB,
     )
 )
 register(
@@ -118,5 +139,6 @@ register(
         "(memory=DIR): randomised trials, stairs climbed, trajectories",
         default_config=climb_stairs.ClimbStairsConfig(),
         run=climb_stairs.run,
+        outputs=_CLIMB,
     )
 )

@@ -2,7 +2,7 @@
 
 A config field's type annotation says how its text is parsed: ``float``,
 ``int``, ``bool``, ``str``, an ``Enum``, ``Optional`` of any of those
-(``none`` gives None), or a ``tuple[float, ...]`` written ``0.1,0.2``. An
+(``none`` gives None), or a ``tuple[float, ...]`` written ``0.1,0.2`` (no empty items). An
 unknown key or an unparsable value is refused with the key, the value and
 what was expected; range checks live in each config's ``__post_init__``.
 """
@@ -65,9 +65,18 @@ def parse_value(text: str, annotation: Any, key: str) -> Any:
             return parse_value(text, arguments[0], key)
         raise ConfigError(f"--set {key}: union fields cannot be set from the command line")
     if origin is tuple:
-        item = typing.get_args(annotation)[0]
-        return tuple(_parse_scalar(part, item, key) for part in text.split(",") if part)
+        return _parse_tuple(text, typing.get_args(annotation)[0], key)
     return _parse_scalar(text, annotation, key)
+
+
+def _parse_tuple(text: str, item: Any, key: str) -> tuple[Any, ...]:
+    """Comma-separated items; an empty one is refused, not dropped (``0.1,,0.2`` is a typo)."""
+    parts = text.split(",")
+    for place, part in enumerate(parts, start=1):
+        if not part.strip():
+            raise ConfigError(f"--set {key}={text}: item {place} of {len(parts)} is empty; "
+                              "expected comma-separated values such as 0.1,0.2")
+    return tuple(_parse_scalar(part, item, key) for part in parts)
 
 
 def config_keys(config: Any) -> list[str]:

@@ -1,16 +1,64 @@
-"""Run-time helpers shared by experiments: progress bar and optional video."""
+"""Run-time helpers shared by experiments: the run's folder, progress bar, optional video.
+
+A run's folder is made by :func:`start_run` once every check has passed. A caller that
+wants to know whether a run got that far (the command tells bad input from a failed run
+by it) runs it inside :func:`watch_run`. :func:`check_out_dir` refuses a folder that
+cannot take a run, or that holds an earlier run's files, before any work.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import fnmatch
 import json
+import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Collection, Iterator
+from contextvars import ContextVar
+from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 
 import mujoco
 
+from locomotor.experiments.config import ConfigError
 from locomotor.sim.video import VideoRecorder, VideoUnavailable
+
+# Files by which a folder is recognised as holding a run: every run writes both.
+RUN_MARKERS = ("config.json", "metrics.json")
+
+
+@dataclass
+class RunWatch:
+    """What the caller of a run learns of its start.
+
+    Attributes:
+        before_start: Called by :func:`start_run` just before it makes the folder (to
+            remove an earlier run's files once the new run's checks have passed), or None.
+        folder: The run's folder once :func:`start_run` made it; None while the run has
+            not started, so nothing of it is written.
+    """
+
+    before_start: Callable[[], None] | None = None
+    folder: Path | None = None
+
+
+_WATCH: ContextVar[RunWatch | None] = ContextVar("locomotor_run_watch", default=None)
+
+
+@contextlib.contextmanager
+def watch_run(before_start: Callable[[], None] | None = None) -> Iterator[RunWatch]:
+    """Within the block, :func:`start_run` reports to the watch it yields.
+
+    Args:
+        before_start: See :attr:`RunWatch.before_start`.
+    """
+    watch = RunWatch(before_start)
+    token = _WATCH.set(watch)
+    try:
+        yield watch
+    finally:
+        _WATCH.reset(token)
 
 
 class ProgressBar:
@@ -74,13 +122,106 @@ def finish_run(
 def start_run(out_dir: Path | str, config: object, seed: int) -> Path:
     """Create the run's folder and write ``config.json`` (the config and seed); the folder.
 
-    Called only once every check has passed, so that bad input writes nothing.
+    Called only once every check has passed, so that bad input writes nothing; a
+    :func:`watch_run` around the run learns that it started here.
     """
     from locomotor.experiments.config import to_jsonable
 
     folder = Path(out_dir)
+    watch = _WATCH.get()
+    if watch is not None and watch.before_start is not None:
+        clear, watch.before_start = watch.before_start, None  # once: not on a nested start
+        clear()
     folder.mkdir(parents=True, exist_ok=True)
+    if watch is not None:
+        watch.folder = folder
     (folder / "config.json").write_text(
         json.dumps({"config": to_jsonable(config), "seed": seed}, indent=2) + "\n"
     )
     return folder
+
+
+def check_out_dir(folder: Path, overwrite: bool, outputs: Collection[str],
+                  resumes_from: str | None = None) -> list[Path]:
+    """Refuse an output folder that cannot take a run; the earlier run's files to remove.
+
+    The messages name the command's ``--out`` and ``--overwrite``.
+
+    Args:
+        folder: The run's output folder (it need not exist).
+        overwrite: Whether an earlier run's files in it are to be replaced.
+        outputs: Patterns of every file a run may write (relative paths, wildcards in the
+            file name only).
+        resumes_from: The log the experiment continues from, or None: a folder holding
+            it is the experiment's to resume, not an earlier run to refuse.
+
+    Returns:
+        With ``overwrite``, the files of the earlier run in ``folder``; otherwise empty.
+
+    Raises:
+        ConfigError: ``folder`` is a file or lies under one; it holds an earlier run
+            (``config.json`` or ``metrics.json``) and ``overwrite`` is off; or, with
+            ``overwrite``, it holds something that no run writes.
+    """
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError(f"--out {folder}: is a file; expected a folder for the run's files")
+    if not folder.exists():
+        for ancestor in folder.parents:
+            if ancestor.exists():
+                if not ancestor.is_dir():
+                    raise ConfigError(f"--out {folder}: lies under the file {ancestor}; "
+                                      "expected a folder path")
+                break
+        return []
+    present = [name for name in RUN_MARKERS if (folder / name).exists()]
+    if not present:
+        return []  # not a run's folder: the run writes beside what is there
+    if not overwrite:
+        if resumes_from is not None and (folder / resumes_from).exists():
+            return []
+        raise ConfigError(
+            f"--out {folder}: holds an earlier run ({', '.join(present)}); expected a new "
+            "folder, or --overwrite to replace that run's files"
+        )
+    ours, foreign = _sort_entries(folder, Path(), outputs)
+    if foreign:
+        more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
+        raise ConfigError(
+            f"--out {folder}: holds {foreign[0].as_posix()}{more}, which no run writes; "
+            "--overwrite removes only a run's files: move it, or choose another folder"
+        )
+    return [folder / path for path in ours]
+
+
+def _sort_entries(folder: Path, relative: Path,
+                  outputs: Collection[str]) -> tuple[list[Path], list[Path]]:
+    """The files under ``folder / relative`` that a run writes, and the other entries."""
+    ours: list[Path] = []
+    foreign: list[Path] = []
+    with os.scandir(folder / relative) as entries:
+        for entry in sorted(entries, key=lambda e: e.name):
+            path = relative / entry.name
+            name = path.as_posix()
+            if entry.is_dir(follow_symlinks=False):
+                if any(pattern.startswith(name + "/") for pattern in outputs):
+                    inner_ours, inner_foreign = _sort_entries(folder, path, outputs)
+                    ours += inner_ours
+                    foreign += inner_foreign
+                else:
+                    foreign.append(path)
+            elif any(fnmatch.fnmatchcase(name, pattern) for pattern in outputs):
+                ours.append(path)
+            else:
+                foreign.append(path)
+    return ours, foreign
+
+
+def remove_files(folder: Path, files: Collection[Path]) -> None:
+    """Delete ``files`` (from :func:`check_out_dir`) and the subfolders of ``folder`` left empty."""
+    for path in files:
+        path.unlink(missing_ok=True)
+    emptied = {parent for path in files for parent in path.parents
+               if parent != folder and folder in parent.parents}
+    for parent in sorted(emptied, key=lambda p: len(p.parts), reverse=True):
+        with contextlib.suppress(OSError):  # not empty: it keeps what is left
+            parent.rmdir()

@@ -26,6 +26,11 @@ class RunOptions:
     video: bool = False
     progress: bool = True
 
+    def __post_init__(self) -> None:
+        # Checked here, before any experiment starts, so that a bad seed writes nothing.
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"seed = {self.seed!r}: expected an integer >= 0")
+
 
 @dataclass(frozen=True)
 class Experiment:
@@ -35,14 +40,23 @@ class Experiment:
         id: Versioned id, e.g. ``hexapod-cpg-v1``; a changed behaviour gets a new version.
         description: One line for ``locomotor list``.
         default_config: Config used when no ``--set`` is given.
-        run: Builds everything from the config (refusing bad input before any
-            file is written), runs, writes its outputs and returns its metrics.
+        run: Builds everything from the config, runs, writes its outputs and returns
+            its metrics. Bad input is refused with a ConfigError before
+            :func:`~locomotor.experiments.output.start_run` makes the run's folder;
+            anything raised after that is a failure of the run, not of its input.
+        outputs: Every file a run may write, as paths relative to its folder
+            (``fnmatch`` patterns allowed); ``--overwrite`` removes only these.
+        resumes_from: For an experiment that resumes, the log it continues from when run
+            again into the same folder (it checks the log is its own): a folder holding
+            it is not refused as an earlier run's. None for the others.
     """
 
     id: str
     description: str
     default_config: Any
     run: Callable[[Any, RunOptions], dict[str, Any]]
+    outputs: tuple[str, ...] = ("config.json", "metrics.json")
+    resumes_from: str | None = None
 
 
 _REGISTRY: dict[str, Experiment] = {}
@@ -61,6 +75,11 @@ def experiments() -> dict[str, Experiment]:
     from locomotor.experiments import catalogue  # noqa: F401 - registers on import
 
     return dict(sorted(_REGISTRY.items()))
+
+
+def run_outputs() -> frozenset[str]:
+    """The output patterns of every registered experiment: what any run may have written."""
+    return frozenset(pattern for e in experiments().values() for pattern in e.outputs)
 
 
 def get(experiment_id: str) -> Experiment:

@@ -142,8 +142,50 @@ def leg_patterns(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]
     return out
 
 
+# The metrics of the walk after its warm-up (None when the run stopped before it ended).
+MEASURED_KEYS = (
+    "speed_m_per_s", "speed_bl_per_s", "heading_drift_deg", "turn_rate_deg_per_s",
+    "step_period_s", "tcs", "tcs_episodes", "tcs_skipped", "duty_factor",
+    "max_legs_in_swing", "falls", "fti_change_in_stance_deg", "fti_change_in_swing_deg",
+    "load_peak_share_of_contact", "load_peak_share_of_network_stance",
+)
+
+
 def walk_metrics(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]:
-    """Speed, heading, period, coordination, per-leg patterns and the reflex check."""
+    """Speed, heading, period, coordination, per-leg patterns and the reflex check.
+
+    Everything but the reflex check and the network's size is measured after the warm-up;
+    a run that stopped (went unstable) before two samples of it were recorded has nothing
+    to measure there, and those metrics are None.
+    """
+    config, rec = prepared.config, result.recording
+    reflex = prepared.reflex
+    metrics: dict[str, Any] = {
+        "sim_seconds": round(result.sim_seconds, 9),
+        "wall_seconds": result.wall_seconds,
+        "real_time_factor": result.real_time_factor,
+        "unstable": None if result.unstable is None else str(result.unstable),
+        "translation": config.translation,
+        "rotation": config.rotation,
+        "ctr_reflex_r_squared": dict(zip(LEG_NAMES, reflex.r_squared.tolist(), strict=True)),
+        "ground_penetration_without_reflex_femur": dict(
+            zip(LEG_NAMES, reflex.penetration_rest.tolist(), strict=True)),
+        "ground_penetration_with_reflex_femur": dict(
+            zip(LEG_NAMES, reflex.penetration_reflex.tolist(), strict=True)),
+        "measured_from_s": config.warmup_s,
+        "n_neurons": prepared.walker.network.n_neurons,
+        "n_synapses": prepared.walker.network.n_synapses,
+    }
+    if len(rec) - round(config.warmup_s / config.record_dt) >= 2:
+        metrics.update(_measured_metrics(prepared, result))
+        metrics.update(leg_patterns(prepared, result))
+    else:
+        metrics.update(dict.fromkeys(MEASURED_KEYS, None))
+    return json_clean(metrics)
+
+
+def _measured_metrics(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]:
+    """Speed, heading, turning rate, step period and coordination after the warm-up."""
     config, spec, rec = prepared.config, prepared.hexapod.spec, result.recording
     summary = gait_summary(
         rec.foot_contact, rec.body_pos, rec.body_quat, config.record_dt, spec.body_length,
@@ -157,34 +199,20 @@ def walk_metrics(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]
     for leg in range(6):
         onsets = np.flatnonzero(np.diff(stance[:, leg].astype(np.int8)) == 1)
         periods.extend(np.diff(rec.time[keep][onsets]).tolist())
-    reflex = prepared.reflex
-    metrics: dict[str, Any] = {
-        "sim_seconds": round(result.sim_seconds, 9),
-        "wall_seconds": result.wall_seconds,
-        "real_time_factor": result.real_time_factor,
-        "unstable": None if result.unstable is None else str(result.unstable),
-        "translation": config.translation,
-        "rotation": config.rotation,
+    return {
         "speed_m_per_s": summary["speed_m_s"],
         "speed_bl_per_s": summary["speed_bl_s"],
         "heading_drift_deg": summary["heading_drift_deg"],
-        "turn_rate_deg_per_s": float(np.degrees(heading[-1] - heading[0]) / span),
+        "turn_rate_deg_per_s": float(np.degrees(heading[-1] - heading[0]) / span)
+        if span > 0 else None,
         "step_period_s": float(np.median(periods)) if periods else None,
         "tcs": summary["tcs"],
+        "tcs_episodes": summary["tcs_episodes"],
+        "tcs_skipped": summary["tcs_skipped"],
         "duty_factor": dict(zip(LEG_NAMES, summary["duty_factor"], strict=True)),
         "max_legs_in_swing": summary["max_legs_in_swing"],
         "falls": summary["falls"],
-        "ctr_reflex_r_squared": dict(zip(LEG_NAMES, reflex.r_squared.tolist(), strict=True)),
-        "ground_penetration_without_reflex_femur": dict(
-            zip(LEG_NAMES, reflex.penetration_rest.tolist(), strict=True)),
-        "ground_penetration_with_reflex_femur": dict(
-            zip(LEG_NAMES, reflex.penetration_reflex.tolist(), strict=True)),
-        "measured_from_s": config.warmup_s,
-        "n_neurons": prepared.walker.network.n_neurons,
-        "n_synapses": prepared.walker.network.n_synapses,
     }
-    metrics.update(leg_patterns(prepared, result))
-    return json_clean(metrics)
 
 
 def write_plots(prepared: PreparedSnsWalk, result: RunResult, out_dir: Path) -> list[str]:
@@ -194,6 +222,8 @@ def write_plots(prepared: PreparedSnsWalk, result: RunResult, out_dir: Path) -> 
     from locomotor.analysis.plots import plot_com_path, plot_stepping_diagram
 
     rec, config = result.recording, prepared.config
+    if len(rec) < 2:
+        return []
     dt = config.record_dt
     last = slice(max(0, len(rec) - round(5 * 2.2 / dt)), None)  # about five cycles
     contacts = debounce_contacts(rec.foot_contact, max(1, round(0.1 / dt)))
