@@ -11,7 +11,12 @@ import pytest
 from locomotor.experiments import sns_signals as sns
 from locomotor.experiments.config import ConfigError, apply_overrides
 from locomotor.experiments.registry import RunOptions
-from locomotor.neural.encoders import Proprioceptor, StrainFilterMethod
+from locomotor.neural.encoders import (
+    ProprioceptionParams,
+    Proprioceptor,
+    StrainFilterMethod,
+    encode_proprioception,
+)
 
 POPULATIONS = ("extension_angle", "flexion_angle", "extension_speed", "flexion_speed")
 
@@ -186,7 +191,7 @@ def test_proprioception_peaks_scale_with_angle_and_speed(proprioception_run):
 
 def test_selectivity_check_can_fail():
     """Swapped populations (a mis-wired encoder) respond where their quantity is absent."""
-    result = sns.compute_proprioception(sns.SnsProprioceptionConfig())
+    result = sns.compute_proprioception(sns.SnsProprioceptionConfig(walk_s=0.0))
     swapped = result.populations_mv[:, [1, 0, 3, 2]]
     report = sns.selectivity(swapped, result.present, 1e-9)
     assert not any(entry["selective"] for entry in report.values())
@@ -196,6 +201,48 @@ def test_selectivity_check_can_fail():
     silent[:, Proprioceptor.FLEXION_SPEED] = 0.0
     report = sns.selectivity(silent, result.present, 1e-9)
     assert not report["flexion_speed"]["selective"] and report["extension_speed"]["selective"]
+
+
+def test_selectivity_is_measured_on_a_walking_drosophibot(proprioception_run):
+    # 15 s of the walker after 5 s, at its 10 ms control step: what each of the 18 joints'
+    # populations was fed against the encoding of what the joint did over each interval.
+    # Measured: own share >= 0.9968 (flexion speed), cross-talk <= 0.00078 (extension speed).
+    _, metrics, _ = proprioception_run
+    walking = metrics["walking"]
+    assert walking["unstable"] is None and walking["n_intervals"] == 1500
+    assert walking["selective"] and metrics["passed"]
+    assert walking["min_own_share"] >= 0.99
+    assert walking["max_crosstalk_share"] <= 0.005
+    for name in ("extension_angle", "flexion_angle", "extension_speed", "flexion_speed"):
+        assert walking[name]["silent_joints"] == 0  # every population worked on every joint
+    # The motion is real, and what is fed differs from what the joints did.
+    assert walking["velocity_rms_rad_s"] > 0.1
+    assert walking["angle_lag_rms_rad"] > 1e-4
+    assert walking["velocity_vs_interval_mean_rms_rad_s"] > 1e-3
+    assert walking["max_crosstalk_share"] > 0.0
+
+
+def test_walking_selectivity_scores_a_leaky_encoder_worse():
+    # Smooth joint motion encoded exactly is selective; an encoder that leaks 30% of the
+    # angle into the speed populations, or a speed population that lags by 100 ms, is not.
+    t = np.arange(0.0, 10.0, 0.01)
+    angle = 0.2 * np.sin(2 * np.pi * 0.5 * t)[:, None] * np.array([1.0, 0.7])
+    velocity = np.gradient(angle, 0.01, axis=0)
+    params = ProprioceptionParams(n_joints=2)
+    reference = encode_proprioception(params, angle, velocity)
+    exact = sns.walking_selectivity(reference, reference)
+    assert exact["min_own_share"] == pytest.approx(1.0)
+    assert exact["max_crosstalk_share"] == pytest.approx(0.0, abs=1e-12)
+    leaky = reference.copy()
+    leaky[..., Proprioceptor.EXTENSION_SPEED] += 0.3 * reference[..., Proprioceptor.EXTENSION_ANGLE]
+    report = sns.walking_selectivity(leaky, reference)
+    assert report["extension_speed"]["crosstalk_share_max"] > 0.05
+    assert report["flexion_speed"]["crosstalk_share_max"] == pytest.approx(0.0, abs=1e-12)
+    lagging = reference.copy()
+    lagging[10:, :, Proprioceptor.FLEXION_SPEED] = reference[:-10, :, Proprioceptor.FLEXION_SPEED]
+    report = sns.walking_selectivity(lagging, reference)
+    assert report["flexion_speed"]["own_share_min"] < 0.9
+    assert report["max_crosstalk_share"] > 0.01
 
 
 @pytest.mark.parametrize(
@@ -212,6 +259,10 @@ def test_selectivity_check_can_fail():
         ({"speed_gain_mv_per_rad_s": True}, "speed_gain_mv_per_rad_s"),
         ({"range_mv": -20.0}, "range_mv"),
         ({"tolerance_mv": 1.0}, "tolerance_mv"),  # above the smallest present response
+        ({"walk_s": -1.0}, "walk_s"),
+        ({"walk_warmup_s": float("nan")}, "walk_warmup_s"),
+        ({"min_walk_own_share": 1.5}, "min_walk_own_share"),
+        ({"max_walk_crosstalk_share": -0.1}, "max_walk_crosstalk_share"),
     ],
 )
 def test_proprioception_bad_config_is_refused_naming_the_field(tmp_path, overrides, field):
@@ -244,7 +295,8 @@ def test_bad_seed_or_config_type_writes_nothing(tmp_path):
     ("run", "config"),
     [
         (sns.run_strain_filter, sns.SnsStrainFilterConfig()),
-        (sns.run_proprioception, sns.SnsProprioceptionConfig()),
+        # A short walk: the walk's part of the metrics is repeatable too.
+        (sns.run_proprioception, sns.SnsProprioceptionConfig(walk_s=1.0, walk_warmup_s=0.0)),
     ],
 )
 def test_same_config_same_metrics_bit_for_bit(tmp_path, run, config):

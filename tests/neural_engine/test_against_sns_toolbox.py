@@ -6,7 +6,9 @@ output per neuron) and run with forward Euler at the same ``dt`` and the same ap
 SNS-Toolbox 1.5.2's ``SNS_Numpy.forward`` updates, from the previous voltages: graded synaptic
 conductances, then the NaP inactivation ``h``, then the voltage with the *new* ``h``; the
 engine's ``"euler"`` does the same, so the traces agree to rounding (the sums run in another
-order), far inside the required 1e-6 relative.
+order): measured, at most 1.3e-13 of the trace's largest magnitude (4e-12 mV on the 32 mV
+traces of the NaP half-centre network after 6,000 steps; about 1e-16 to 1e-15 on the designed
+subnetworks). The tests require 1e-10 of that magnitude plus 1e-10 relative.
 
 Two documented differences of SNS-Toolbox are compensated for in the conversion, and each has a
 test showing that it matters:
@@ -96,9 +98,24 @@ def run_both(network, current, u0, *, compensate_time_factor=True, h0=None, dt=D
     return reference, rec.u, toolbox_h0
 
 
+TOLERANCE = 1e-10
+"""Relative tolerance of the traces, also applied to the trace's largest magnitude as atol."""
+
+
 def assert_same_traces(reference, ours):
+    # atol scaled to the trace: a relative test alone fails at the zero crossings, where a
+    # rounding difference of 1e-16 mV is a large fraction of the value.
     scale = np.abs(reference).max()
-    np.testing.assert_allclose(ours, reference, rtol=1e-6, atol=1e-6 * scale)
+    np.testing.assert_allclose(ours, reference, rtol=TOLERANCE, atol=TOLERANCE * scale)
+
+
+def test_trace_comparison_rejects_a_drift_the_old_tolerance_let_through():
+    # A trace off by 1e-8 of its value (one part in 10^8: far above rounding, far below the
+    # former 1e-6) must fail the comparison.
+    reference = np.sin(np.linspace(0.0, 20.0, 4000))[:, None] * np.array([30.0, 5.0])
+    assert_same_traces(reference, reference * (1.0 + 1e-14))
+    with pytest.raises(AssertionError):
+        assert_same_traces(reference, reference * (1.0 + 1e-8))
 
 
 def mixed_network():

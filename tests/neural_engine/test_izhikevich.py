@@ -8,8 +8,11 @@ which draws Fig. 2 of Izhikevich (2003) and Fig. 1 of Izhikevich (2004):
 * class 1 (2004 Fig. 1G): the ramp I = 0.075 (t - 30) over [0, 20]; class 2 (Fig. 1H): the ramp
   I = -0.5 + 0.015 (t - 30). The f-I tests sweep constant steps over those ranges.
 
-Every pattern is checked with forward Euler at dt = 0.25 ms (figure1.m's resolution) and with
-the two-half-step scheme at dt = 0.5 ms.
+Every pattern is checked with forward Euler at dt = 0.25 ms (figure1.m's resolution), with the
+clipped two-half-step scheme at dt = 0.5 ms and with the published 2003 scheme at 0.25 ms: it
+advances u with the overshoot of v past v_peak in the step of a spike, which depends on where
+in the step the spike falls, so at 0.5 ms a fast-spiking cell's intervals scatter by 13%
+(coefficient of variation; 0.1 is the pattern's bound).
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ from locomotor.neural.projections import Projection, fixed_probability
 
 SCHEMES = [
     pytest.param(IzhikevichMethod.EULER, 0.25, id="euler-0.25ms"),
-    pytest.param(IzhikevichMethod.HALF_STEP_V, 0.5, id="half_step_v-0.5ms"),
+    pytest.param(IzhikevichMethod.HALF_STEP_V_CLIPPED, 0.5, id="half_step_v_clipped-0.5ms"),
+    pytest.param(IzhikevichMethod.IZHIKEVICH_2003, 0.25, id="izhikevich_2003-0.25ms"),
 ]
 
 
@@ -233,9 +237,10 @@ def test_class_2_jumps_to_a_nonzero_rate(method, dt):
 # --------------------------------------------------------------------------------------------
 
 
-def reference_half_step(cell, v, u, currents):
-    """Izhikevich's 2003 update (two 0.5 half-steps of v, u with the new v), with detection
-    after the update, clipping at v_peak and the reset; plain Python."""
+def reference_clipped_half_step(cell, v, u, currents):
+    """The clipped variant of the two-half-step update (not the published scheme: see
+    :func:`published_2003_network`): detection after each half-step, v clipped to v_peak and
+    the second half-step skipped, u advanced with the clipped v, then the reset; plain Python."""
     spikes = []
     for k, current in enumerate(currents):
         fired = False
@@ -253,17 +258,171 @@ def reference_half_step(cell, v, u, currents):
     return np.array(spikes), v, u
 
 
-def test_half_step_scheme_matches_the_classic_update():
+def test_clipped_half_step_scheme_matches_its_plain_python_update():
     cell = iz.preset("chattering")
     params = iz.IzhikevichParams.from_preset(cell)
     rng = np.random.default_rng(3)
     currents = 10.0 + rng.normal(0.0, 4.0, 500)
     state = iz.initial_state(params, v=-65.0, u=-13.0)
-    final, rec = iz.simulate(params, state, currents[:, None], 1.0, "half_step_v")
-    spikes, v, u = reference_half_step(cell, -65.0, -13.0, currents)
+    final, rec = iz.simulate(params, state, currents[:, None], 1.0, "half_step_v_clipped")
+    spikes, v, u = reference_clipped_half_step(cell, -65.0, -13.0, currents)
     np.testing.assert_array_equal(np.flatnonzero(rec.spikes[:, 0]), spikes)
     assert spikes.size > 20
     assert final.v[0] == v and final.u[0] == u
+
+
+def test_former_half_step_v_name_runs_the_clipped_scheme():
+    # Configs written before the rename say "half_step_v": they must run as they did.
+    assert IzhikevichMethod("half_step_v") is IzhikevichMethod.HALF_STEP_V_CLIPPED
+    assert IzhikevichMethod.HALF_STEP_V is IzhikevichMethod.HALF_STEP_V_CLIPPED
+    params = iz.IzhikevichParams.from_preset("chattering")
+    currents = np.full((400, 1), 10.0)
+    runs = [
+        iz.simulate(params, iz.initial_state(params), currents, 1.0, method)[1].spikes
+        for method in ("half_step_v", IzhikevichMethod.HALF_STEP_V_CLIPPED)
+    ]
+    np.testing.assert_array_equal(runs[0], runs[1])
+    stepper = iz.IzhikevichStepper(params, iz.initial_state(params), 1.0, "half_step_v")
+    assert stepper.method is IzhikevichMethod.HALF_STEP_V_CLIPPED
+
+
+# The network of Izhikevich (2003)'s published code, at 300 neurons of four types: regular
+# spiking and chattering excitatory cells, fast-spiking and low-threshold-spiking inhibitory
+# ones; dense random weights S = [0.5 rand(N, Ne), -rand(N, Ni)] (S[i, j] from j to i, self
+# connections included), thalamic input 5 randn per step for every neuron (the published 2 randn
+# of the inhibitory cells leaves the fast-spiking ones silent here).
+PUBLISHED_TYPES = (("regular_spiking", 160), ("chattering", 80), ("fast_spiking", 30),
+                   ("low_threshold_spiking", 30))
+PUBLISHED_SEED = 2003
+
+
+def published_network(n_steps, seed=PUBLISHED_SEED):
+    """(cells per neuron, weights S (N, N), thalamic input (n_steps + 1, N)), from ``seed``."""
+    rng = np.random.default_rng(seed)
+    names = [name for name, count in PUBLISHED_TYPES for _ in range(count)]
+    n = len(names)
+    n_exc = sum(count for name, count in PUBLISHED_TYPES[:2])
+    weights = np.hstack([0.5 * rng.random((n, n_exc)), -rng.random((n, n - n_exc))])
+    thalamic = 5.0 * rng.standard_normal((n_steps + 1, n))
+    return [iz.preset(name) for name in names], weights, thalamic
+
+
+def published_2003_loop(cells, weights, thalamic, dt=1.0, engine_sum_order=True):
+    """The published MATLAB loop of Izhikevich (2003), transcribed line by line to numpy.
+
+    Per step: ``fired = v >= 30``; ``v(fired) = c; u(fired) += d``;
+    ``I = thalamic + sum(S(:, fired), 2)``; ``v = v + 0.5 (0.04 v^2 + 5 v + 140 - u + I)``
+    twice; ``u = u + a (b v - u)``. ``0.5`` and the u step are ``dt / 2`` and ``dt`` times
+    (the published ``dt`` is 1 ms, where both are the same numbers). The column sum runs over
+    the fired neurons in ascending order, one at a time. With ``engine_sum_order`` the
+    right-hand side is summed as ``(140 + ((I + 0.04 v^2) + 5 v)) - u``, the same terms in the
+    engine's order (floating-point addition is not associative: the one departure, so that
+    the two can agree bit for bit); otherwise in the published order.
+
+    Returns:
+        (steps, neurons) of every spike, each at the step in which ``v`` crossed (the step
+        before the published loop sees it), and the final ``v`` and ``u`` after the reset.
+    """
+    a, b, c, d = (np.array([getattr(cell, name) for cell in cells]) for name in "abcd")
+    v = np.full(len(cells), -65.0)
+    u = b * v
+    spikes = []
+    for k in range(thalamic.shape[0]):
+        fired = np.flatnonzero(v >= 30.0)
+        spikes.extend((k - 1, int(i)) for i in fired)
+        v[fired] = c[fired]
+        u[fired] = u[fired] + d[fired]
+        if k == thalamic.shape[0] - 1:
+            break  # the last row only detects the spikes of the step before
+        synaptic = np.zeros(len(cells))
+        for j in fired:
+            synaptic += weights[:, j]
+        current = thalamic[k] + synaptic
+        for _ in range(2):
+            if engine_sum_order:
+                f = (140.0 + ((current + 0.04 * (v * v)) + 5.0 * v)) - u
+            else:
+                f = 0.04 * v**2 + 5.0 * v + 140.0 - u + current
+            v = v + (0.5 * dt) * f
+        u = u + dt * (a * (b * v - u))
+    return spikes, v, u
+
+
+def engine_published_network(cells, weights, dt):
+    """The engine's network: the dense weights as instantaneous synapses.
+
+    The published synapses add ``S`` to the input of the step after the spike only: an
+    exponential synapse whose exact decay factor ``exp(-dt / tau)`` is 0.0 in float64 does
+    the same (it delivers ``W`` at the end of the step of the spike, the next step reads it,
+    and it is gone by the one after).
+    """
+    tau = 1e-4
+    assert np.exp(-dt / tau) == 0.0
+    n = len(cells)
+    post, pre = np.nonzero(np.ones((n, n), dtype=bool))
+    projection = Projection.from_pairs(n, n, pre, post, weights[post, pre], tau)
+    return iz.IzhikevichNetwork(iz.IzhikevichParams.from_cells(cells), sy.SynapseParams(projection))
+
+
+def engine_spikes(cells, weights, thalamic, dt, method):
+    network = engine_published_network(cells, weights, dt)
+    neurons = network.neurons
+    state = iz.initial_state(network, v=-65.0, u=neurons.b * -65.0)
+    final, rec = iz.simulate(network, state, thalamic[:-1], dt, method)
+    steps, indices = np.nonzero(rec.spikes)
+    return sorted(zip(steps.tolist(), indices.tolist(), strict=True)), final
+
+
+# 1 ms is the published step; at 0.5 ms the same per-step noise drives the network less.
+@pytest.mark.parametrize(("dt", "min_spikes"), [(1.0, 1500), (0.5, 450)])
+def test_izhikevich_2003_matches_the_published_loop_spike_for_spike(dt, min_spikes):
+    n_steps = int(1000.0 / dt)
+    cells, weights, thalamic = published_network(n_steps)
+    ours, final = engine_spikes(cells, weights, thalamic, dt, "izhikevich_2003")
+    theirs, v, u = published_2003_loop(cells, weights, thalamic, dt)
+    assert len(ours) > min_spikes  # an active network
+    assert ours == sorted(theirs)
+    np.testing.assert_array_equal(final.v, v)
+    np.testing.assert_array_equal(final.u, u)
+
+
+def test_izhikevich_2003_matches_the_published_summation_order_in_its_rates():
+    # The published order of the sums changes rounding only; the network is chaotic, so the
+    # spike trains split after a while (measured: at 1184 ms, after 2467 identical spikes),
+    # but every type's spike count stays within 3% (measured: 2.0% at most, fast spiking).
+    n_steps = 2000
+    cells, weights, thalamic = published_network(n_steps)
+    ours, _ = engine_spikes(cells, weights, thalamic, 1.0, "izhikevich_2003")
+    theirs, _, _ = published_2003_loop(cells, weights, thalamic, engine_sum_order=False)
+    assert ours[:2000] == sorted(theirs)[:2000]
+    per_type = published_type_counts(ours), published_type_counts(theirs)
+    for name, count in per_type[0].items():
+        assert count == pytest.approx(per_type[1][name], rel=0.03), (name, per_type)
+
+
+def published_type_counts(spikes):
+    """Spikes per neuron type of :data:`PUBLISHED_TYPES`."""
+    neurons = np.array([i for _, i in spikes])
+    counts, start = {}, 0
+    for name, count in PUBLISHED_TYPES:
+        counts[name] = int(((neurons >= start) & (neurons < start + count)).sum())
+        start += count
+    return counts
+
+
+def test_clipped_half_step_fires_more_than_the_published_scheme_at_one_ms():
+    # Clipping v at v_peak takes away the overshoot that the published u step integrates:
+    # u grows less at each spike and the neurons recover sooner. Measured over 2 s: 4209
+    # spikes published, 4703 clipped (+11.7%), chattering cells 1291 and 1544 (+19.6%).
+    cells, weights, thalamic = published_network(2000)
+    counts = {
+        method: published_type_counts(engine_spikes(cells, weights, thalamic, 1.0, method)[0])
+        for method in ("izhikevich_2003", "half_step_v_clipped")
+    }
+    published, clipped = counts["izhikevich_2003"], counts["half_step_v_clipped"]
+    assert min(published.values()) > 300, counts  # every type fires
+    assert sum(clipped.values()) > 1.08 * sum(published.values()), counts
+    assert clipped["chattering"] > 1.12 * published["chattering"], counts
 
 
 def test_integrator_enum_member_is_accepted_for_euler():

@@ -217,13 +217,19 @@ def test_last_spike_output_follows_eq_3():
 
 
 def test_a_window_is_the_engine_run_under_the_input_current():
+    # The lattice is stepped with the clipped two-half-step scheme, not the published one.
     reservoir = build()
+    assert reservoir.config.method is iz.IzhikevichMethod.HALF_STEP_V_CLIPPED
     trace = reservoir.run(10.0, 60)
     current = np.tile(reservoir.input_current(10.0), (60, 1))
-    _, recording = iz.simulate(
-        reservoir.network, iz.initial_state(reservoir.network), current, 1.5, "half_step_v"
-    )
-    np.testing.assert_array_equal(trace.spikes, recording.spikes)
+    runs = {
+        method: iz.simulate(
+            reservoir.network, iz.initial_state(reservoir.network), current, 1.5, method
+        )[1]
+        for method in ("half_step_v_clipped", "izhikevich_2003")
+    }
+    np.testing.assert_array_equal(trace.spikes, runs["half_step_v_clipped"].spikes)
+    assert not np.array_equal(trace.spikes, runs["izhikevich_2003"].spikes)
 
 
 def test_same_seed_same_reservoir_and_windows_bit_for_bit():

@@ -83,7 +83,8 @@ register(
     Experiment(
         id="sns-proprioception-v1",
         description="Drosophibot 4-population joint proprioception (figs. 6, 12): ramp-and-hold "
-        "extension/flexion at two speeds; each population responds only to its own quantity",
+        "extension/flexion at two speeds, each population a rectifier of its own quantity; "
+        "selectivity measured on 15 s of walking",
         default_config=sns_signals.SnsProprioceptionConfig(),
         run=sns_signals.run_proprioception,
         outputs=(*_RUN, "traces.npz", "proprioception.png"),

@@ -97,7 +97,8 @@ class MbReadoutConfig:
         input_scale: Model current per unit input (see :mod:`locomotor.neural.reservoir`).
         weight_scale: Model current per unit of the paper's lattice weight.
         dt_ms: Integration step, ms (paper: 1.5).
-        method: Izhikevich integration scheme.
+        method: Izhikevich integration scheme (the reservoir's clipped two-half-step one, see
+            :class:`~locomotor.neural.reservoir.ReservoirConfig`).
         readout_filter: How the lattice's spikes become the synaptic outputs ``z``.
         window_steps: Steps per window (paper: 100, i.e. 150 ms), >= 2.
         eta: LMS learning rate (paper: 0.5), > 0.
@@ -122,7 +123,7 @@ class MbReadoutConfig:
     input_scale: float = 7.5
     weight_scale: float = 20.0
     dt_ms: float = 1.5
-    method: IzhikevichMethod = IzhikevichMethod.HALF_STEP_V
+    method: IzhikevichMethod = IzhikevichMethod.HALF_STEP_V_CLIPPED
     readout_filter: ReadoutFilter = ReadoutFilter.SUMMED_ALPHA
     window_steps: int = 100
     eta: float = 0.5

@@ -24,7 +24,23 @@ existing encoder, no body and no randomness:
   where its own quantity is present (the joint past neutral on its side, or moving in its
   direction) and stay at 0, within ``tolerance_mv``, at every other sample
   (``selective``). Note that returning from extension is flexion *speed* at an
-  *extension* angle, so the protocol separates the four quantities.
+  *extension* angle, so the protocol separates the four quantities. On this analytic
+  motion the absence of cross-talk is a design property (each population is a rectifier of
+  its own quantity), not a measurement. The measured part (``walking``) records
+  ``walk_s`` seconds of the Drosophibot walker (``sns-walk-v1``'s, after ``walk_warmup_s``)
+  at its 10 ms control step and compares what the 18 joints' populations were fed during
+  each control interval, the encoding of the angle and velocity read at its start, with
+  the encoding of what the joint did over the interval, its mean angle and mean velocity
+  (from the angles at both ends). The readings are MuJoCo's joint state, with no modelled
+  sensor noise or latency: the differences are the sample-and-hold lag of the angle (half
+  a control step on average) and the instantaneous velocity against the interval's mean
+  (servo tracking and contact jolts). Per joint and population, ``own_share`` is the share
+  of the fed activity's variance explained by a linear fit on its own quantity over the
+  interval, ``crosstalk_share`` the further share explained when the other three
+  quantities are added to the fit (:func:`walking_selectivity`); the run passes when every
+  ``own_share >= min_walk_own_share`` and every ``crosstalk_share <=
+  max_walk_crosstalk_share``. A population whose fed activity never varies (its quantity
+  never occurs) explains all of nothing: own share 1, cross-talk 0, counted as silent.
 
 Units: drosophibot scale, angles in rad, angular velocities in rad/s, times in s, neural
 activities in mV (network range ``R``, default 20 mV), loads in arbitrary load units (the
@@ -80,8 +96,11 @@ __all__ = [
     "joint_protocol",
     "run_proprioception",
     "run_strain_filter",
+    "record_walk",
     "selectivity",
     "trapezoid_series",
+    "walking_metrics",
+    "walking_selectivity",
 ]
 
 STRAIN_FILTER_ID = "sns-strain-filter-v1"
@@ -547,6 +566,12 @@ class SnsProprioceptionConfig:
         range_mv: Network range ``R``, mV, > 0.
         tolerance_mv: Largest response allowed from a population whose quantity is absent,
             mV, >= 0 (and below the smallest response expected when it is present).
+        walk_s: Seconds of Drosophibot walking measured, >= 0 (0 skips the walk).
+        walk_warmup_s: Seconds walked before the measured ones, >= 0.
+        min_walk_own_share: Smallest share of each population's variance its own quantity
+            must explain on the walk, in [0, 1].
+        max_walk_crosstalk_share: Largest further share the other quantities may explain,
+            in [0, 1].
     """
 
     dt_s: float = 0.005
@@ -558,6 +583,10 @@ class SnsProprioceptionConfig:
     speed_gain_mv_per_rad_s: float = 10.0
     range_mv: float = DEFAULT_RANGE_MV
     tolerance_mv: float = 1e-9
+    walk_s: float = 15.0
+    walk_warmup_s: float = 5.0
+    min_walk_own_share: float = 0.99
+    max_walk_crosstalk_share: float = 0.005
 
     def __post_init__(self) -> None:
         self.validate()
@@ -604,6 +633,12 @@ class SnsProprioceptionConfig:
             )
         total = _steps(hold, dt) * (4 * len(steps) + 1) + 4 * sum(steps)
         _check_samples(total, self.dt_s)
+        at_least("walk_s", self.walk_s, 0.0, "s")
+        at_least("walk_warmup_s", self.walk_warmup_s, 0.0, "s")
+        for name in ("min_walk_own_share", "max_walk_crosstalk_share"):
+            share = at_least(name, getattr(self, name), 0.0, "")
+            if share > 1.0:
+                raise ConfigError(f"{name} = {share!r}: expected a share in [0, 1]")
 
     def encoder_params(self) -> ProprioceptionParams:
         """The four-population encoder this config describes (one joint).
@@ -706,6 +741,140 @@ def selectivity(
     return report
 
 
+def _explained_share(target: np.ndarray, regressors: np.ndarray) -> float:
+    """Share of ``target``'s variance explained by a least-squares fit on ``regressors``.
+
+    The fit has a constant term besides the regressors' columns.
+    """
+    centred = target - target.mean()
+    total = float(centred @ centred)
+    if total == 0.0:
+        return 1.0  # nothing varies: nothing is left unexplained
+    design = np.column_stack([regressors, np.ones(target.size)])
+    coefficients, *_ = np.linalg.lstsq(design, target, rcond=None)
+    residual = target - design @ coefficients
+    return max(0.0, 1.0 - float(residual @ residual) / total)
+
+
+def walking_selectivity(fed_mv: np.ndarray, reference_mv: np.ndarray) -> dict[str, Any]:
+    """How much of each population's activity its own quantity explains, and the others.
+
+    Args:
+        fed_mv: (K, n_joints, 4) activities the populations had, indexed by
+            :class:`Proprioceptor`.
+        reference_mv: Same shape: the encoder applied to the quantities they should encode.
+
+    Returns:
+        Per population name: ``own_share`` (variance share explained by a linear fit on its
+        own reference quantity; min and mean over joints), ``crosstalk_share`` (the further
+        share explained by adding the other three; max and mean), and ``silent_joints``
+        (joints where it never varied); then ``min_own_share`` and ``max_crosstalk_share``
+        over all of them.
+    """
+    if fed_mv.shape != reference_mv.shape or fed_mv.ndim != 3 or fed_mv.shape[2] != 4:
+        raise ValueError(
+            f"fed_mv: expected (K, n_joints, 4) like reference_mv {reference_mv.shape}, got "
+            f"{fed_mv.shape}"
+        )
+    report: dict[str, Any] = {}
+    own_all, crosstalk_all = [], []
+    for population, name in _POPULATION_NAMES.items():
+        own, crosstalk, silent = [], [], 0
+        for joint in range(fed_mv.shape[1]):
+            target = fed_mv[:, joint, population]
+            silent += int(np.ptp(target) == 0.0)
+            alone = _explained_share(target, reference_mv[:, joint, population : population + 1])
+            together = _explained_share(target, reference_mv[:, joint, :])
+            own.append(alone)
+            crosstalk.append(max(0.0, together - alone))
+        report[name] = {
+            "own_share_min": float(min(own)),
+            "own_share_mean": float(np.mean(own)),
+            "crosstalk_share_max": float(max(crosstalk)),
+            "crosstalk_share_mean": float(np.mean(crosstalk)),
+            "silent_joints": silent,
+        }
+        own_all += own
+        crosstalk_all += crosstalk
+    report["min_own_share"] = float(min(own_all))
+    report["max_crosstalk_share"] = float(max(crosstalk_all))
+    return report
+
+
+def record_walk(config: SnsProprioceptionConfig, seed: int) -> dict[str, Any]:
+    """Walk the Drosophibot walker and record its joints at every control step.
+
+    Args:
+        config: A valid config with ``walk_s > 0``.
+        seed: The walk's generator seed.
+
+    Returns:
+        ``angle_rad`` and ``velocity_rad_s`` (K, 18) as the sensors read them at each control
+        step after the warm-up, ``dt_s`` the control step, ``unstable`` (None or a message),
+        and the interface's proprioceptive gains.
+
+    Raises:
+        ConfigError: If the walk goes unstable before it has recorded a single interval.
+    """
+    # Imported here: the body and the physics are needed only for this part of the run.
+    from locomotor.experiments.sns_walk import SnsWalkConfig, prepare
+
+    duration = config.walk_warmup_s + config.walk_s
+    walk = SnsWalkConfig(duration=duration, warmup_s=config.walk_warmup_s, record_dt=1e-2)
+    prepared = prepare(walk)
+    result = prepared.loop.run(walk.duration, np.random.default_rng(seed))
+    recording = result.recording
+    keep = recording.time >= config.walk_warmup_s - 1e-9
+    if int(keep.sum()) < 3:
+        raise ConfigError(f"walk_s = {config.walk_s!r}: the walk recorded too few samples "
+                          f"({result.unstable})")
+    gains = prepared.walker.interface.params
+    return {
+        "angle_rad": recording.joint_pos[keep],
+        "velocity_rad_s": recording.joint_vel[keep],
+        "dt_s": walk.record_dt,
+        "unstable": None if result.unstable is None else str(result.unstable),
+        "angle_gain_mv_per_rad": gains.angle_gain_mv_per_rad,
+        "speed_gain_mv_per_rad_s": gains.speed_gain_mv_per_rad_s,
+        "range_mv": gains.range_mv,
+    }
+
+
+def walking_metrics(config: SnsProprioceptionConfig, walk: dict[str, Any]) -> dict[str, Any]:
+    """:func:`walking_selectivity` of a recorded walk (see the module docstring)."""
+    angle, velocity, dt = walk["angle_rad"], walk["velocity_rad_s"], walk["dt_s"]
+    params = ProprioceptionParams(
+        n_joints=angle.shape[1], angle_gain_mv_per_rad=walk["angle_gain_mv_per_rad"],
+        speed_gain_mv_per_rad_s=walk["speed_gain_mv_per_rad_s"], range_mv=walk["range_mv"],
+    )
+    # Fed during each interval: the reading at its start; what the joint did: its mean.
+    fed = encode_proprioception(params, angle[:-1], velocity[:-1])
+    reference = encode_proprioception(
+        params, 0.5 * (angle[:-1] + angle[1:]), (angle[1:] - angle[:-1]) / dt
+    )
+    report = walking_selectivity(fed, reference)
+    lag = np.abs(0.5 * (angle[1:] - angle[:-1]))
+    noise = np.abs(velocity[:-1] - (angle[1:] - angle[:-1]) / dt)
+    return {
+        "selective": bool(
+            walk["unstable"] is None
+            and report["min_own_share"] >= config.min_walk_own_share
+            and report["max_crosstalk_share"] <= config.max_walk_crosstalk_share
+        ),
+        **report,
+        "min_walk_own_share": config.min_walk_own_share,
+        "max_walk_crosstalk_share": config.max_walk_crosstalk_share,
+        "angle_lag_rms_rad": float(np.sqrt(np.mean(lag**2))),
+        "velocity_vs_interval_mean_rms_rad_s": float(np.sqrt(np.mean(noise**2))),
+        "velocity_rms_rad_s": float(np.sqrt(np.mean(velocity**2))),
+        "n_intervals": int(fed.shape[0]),
+        "control_dt_s": dt,
+        "walk_s": config.walk_s,
+        "walk_warmup_s": config.walk_warmup_s,
+        "unstable": walk["unstable"],
+    }
+
+
 @dataclass(frozen=True, eq=False)
 class ProprioceptionResult:
     """What :func:`compute_proprioception` produced.
@@ -715,12 +884,14 @@ class ProprioceptionResult:
         protocol: The joint motion (:func:`joint_protocol`).
         populations_mv: (K, 4) activities, indexed by :class:`Proprioceptor`.
         present: (K, 4) bool, where each population's quantity is present.
+        walk: :func:`record_walk`'s recording, or None when ``walk_s`` is 0.
     """
 
     metrics: dict[str, Any]
     protocol: dict[str, np.ndarray]
     populations_mv: np.ndarray
     present: np.ndarray
+    walk: dict[str, Any] | None = None
 
 
 def compute_proprioception(config: SnsProprioceptionConfig, seed: int = 0) -> ProprioceptionResult:
@@ -797,11 +968,14 @@ def compute_proprioception(config: SnsProprioceptionConfig, seed: int = 0) -> Pr
     )
     consistency = float(np.abs(np.diff(angle) / config.dt_s - velocity[1:]).max())
     crosstalk = [entry["max_absent_mv"] for entry in report.values()]
+    walk = record_walk(config, seed) if config.walk_s > 0 else None
+    walking = walking_metrics(config, walk) if walk is not None else None
     metrics: dict[str, Any] = {
         "experiment": PROPRIOCEPTION_ID,
         "seed": seed,
-        "passed": bool(selective),
+        "passed": bool(selective and (walking is None or walking["selective"])),
         "selective": bool(selective),
+        "walking": walking,
         "max_crosstalk_mv": max(c for c in crosstalk if c is not None),
         "tolerance_mv": config.tolerance_mv,
         "speed_peaks_increase_with_speed": bool(speed_increasing),
@@ -824,7 +998,8 @@ def compute_proprioception(config: SnsProprioceptionConfig, seed: int = 0) -> Pr
         "duration_s": float(protocol["time_s"][-1]),
     }
     return ProprioceptionResult(
-        metrics=metrics, protocol=protocol, populations_mv=populations, present=present
+        metrics=metrics, protocol=protocol, populations_mv=populations, present=present,
+        walk=walk,
     )
 
 
@@ -895,6 +1070,14 @@ def run_proprioception(config: SnsProprioceptionConfig, options: RunOptions) -> 
         populations_mv=result.populations_mv,
         present=result.present,
         population_names=np.array(list(_POPULATION_NAMES.values())),
+        **(
+            {}
+            if result.walk is None
+            else {
+                "walk_angle_rad": result.walk["angle_rad"],
+                "walk_velocity_rad_s": result.walk["velocity_rad_s"],
+            }
+        ),
     )
     write_proprioception_plot(result, config, out_dir)
     _write_json(out_dir / "metrics.json", result.metrics)

@@ -16,9 +16,22 @@ scheme is specific to this model; ``"euler"`` is the same string as
 
 * ``EULER``: forward Euler at ``dt``; ``v`` and ``u`` are both advanced from the values at the
   start of the step (Brian2's ``method="euler"``).
-* ``HALF_STEP_V``: Izhikevich's classic scheme (the 2003 network code with its 0.5 ms double
-  update of a 1 ms step): ``v`` takes two Euler half-steps of ``dt/2`` with ``u`` held, then
-  ``u`` takes one Euler step of ``dt`` using the new ``v``.
+* ``IZHIKEVICH_2003``: the scheme of Izhikevich's published network code (Izhikevich 2003,
+  "Simple model of spiking neurons", IEEE TNN 14:1569; its MATLAB loop ``v=v+0.5*(...);
+  v=v+0.5*(...); u=u+a.*(b.*v-u)`` at 1 ms), exactly: ``v`` takes two Euler half-steps of
+  ``dt/2`` with ``u`` held, then ``u`` takes one Euler step of ``dt`` using the new ``v``,
+  nothing clipped; a neuron spikes when that ``v >= v_peak``, and the reset follows (the
+  published loop detects ``v >= 30`` and resets at the start of the next step, before its
+  integration: the same sequence). ``v`` overshoots ``v_peak`` in the step of a spike (to
+  hundreds of mV at 1 ms) and ``u`` is advanced with the overshoot.
+* ``HALF_STEP_V_CLIPPED``: the same half-steps with ``v`` clipped to ``v_peak`` as soon as it
+  reaches it, after the first half-step (the second is then skipped) or the second; ``u`` is
+  advanced with the clipped ``v``. With no overshoot, ``u`` grows less at a spike and the
+  neuron recovers sooner: on a random network of four neuron types at 1 ms it fires more
+  than the published scheme (see ``tests/neural_engine/test_izhikevich.py``), the two agree
+  as ``dt -> 0``. The mushroom-body lattice (:mod:`locomotor.neural.reservoir`) uses it,
+  calibrated with it at 1.5 ms. ``HALF_STEP_V`` and ``"half_step_v"`` are its former names,
+  still accepted.
 
 Order of operations in one step of ``dt`` from ``t_n`` to ``t_n+1 = t_n + dt``; it is Brian2's
 default schedule (``groups`` -> ``thresholds`` -> ``synapses`` -> ``resets``):
@@ -36,14 +49,18 @@ default schedule (``groups`` -> ``thresholds`` -> ``synapses`` -> ``resets``):
 Floating point: the right-hand side is evaluated as
 ``(k0 + ((I + k2 * (v * v)) + k1 * v)) - u`` and the Euler updates as ``dt * f + x``: the same
 operations in the same order as Brian2's generated numpy code for these equations written
-with literal constants, so both give bit-identical trajectories.
+with literal constants, so both give bit-identical trajectories. Written with units (v in
+volts inside Brian2) or with the terms in another order, the rounding differs, and in a
+chaotic network the spike trains then split after a while; only their statistics agree
+(``tests/neural_engine/test_against_brian2.py``).
 
 Clip and reset order (never a NaN from finite inputs, whatever ``dt``): a ``v`` at or above
-``v_peak`` (including ``+inf``) after an update *or after the first half-step* is clipped to
-``v_peak`` and counts as a spike; the half-step scheme then skips its second half-step and
-advances ``u`` with the clipped ``v_peak``; then the reset is applied. As pure numerical guards,
-inactive in any physiological regime, ``v`` is kept >= :data:`V_FLOOR_MV` and ``|u|`` <=
-:data:`U_LIMIT`, and a state entering a step is read clipped to those bounds and ``v_peak``.
+``v_peak`` (including ``+inf``) after an update counts as a spike; the clipped half-step
+scheme clips it to ``v_peak``, also after its first half-step, then skips its second
+half-step and advances ``u`` with ``v_peak``; then the reset is applied. As pure numerical
+guards, inactive in any physiological regime, ``v`` is kept >= :data:`V_FLOOR_MV` (and the
+2003 scheme's overshoot <= :data:`V_CEILING_MV`) and ``|u|`` <= :data:`U_LIMIT`, and a state
+entering a step is read clipped to those bounds and ``v_peak``.
 The input current and the state must be finite (ValueError otherwise).
 
 Data layout: parameters are frozen dataclasses of (n,) arrays; the state
@@ -125,6 +142,7 @@ from locomotor.neural.validation import current_2d as _current_2d
 __all__ = [
     "PRESETS",
     "U_LIMIT",
+    "V_CEILING_MV",
     "V_FLOOR_MV",
     "IzhikevichCell",
     "IzhikevichMethod",
@@ -148,8 +166,13 @@ V_FLOOR_MV = -1.0e6
 U_LIMIT = 1.0e12
 """Largest ``|u|`` the integration keeps; a numerical guard only."""
 
+V_CEILING_MV = 1.0e6
+"""Highest overshoot of ``v`` the 2003 scheme keeps before its reset (mV); a numerical guard."""
+
+# Kernel codes of the integration schemes (compile-time constants in the neuron loops).
 _EULER = 0
-_HALF_STEP_V = 1
+_HALF_STEP_V_CLIPPED = 1
+_IZHIKEVICH_2003 = 2
 
 # Rows of the field-major (8, n) parameter array the kernels read, in _FIELDS order.
 _N_COLUMNS = 8
@@ -159,20 +182,45 @@ _FLOAT64 = np.dtype(np.float64)
 
 
 class IzhikevichMethod(StrEnum):
-    """Integration strategy of the Izhikevich neuron.
+    """Integration strategy of the Izhikevich neuron (see the module docstring).
 
     Attributes:
         EULER: Forward Euler at ``dt``, ``v`` and ``u`` from the start-of-step values.
-        HALF_STEP_V: Two Euler half-steps of ``v`` (``u`` held), then ``u`` with the new ``v``.
+        IZHIKEVICH_2003: The published scheme of Izhikevich (2003) exactly: two Euler
+            half-steps of ``v`` (``u`` held), then ``u`` with the new, unclipped ``v``; a
+            spike when that ``v >= v_peak``.
+        HALF_STEP_V_CLIPPED: The same two half-steps, but a ``v`` reaching ``v_peak`` after
+            the first is clipped there (the second is skipped), a ``v`` above it after the
+            second too, and ``u`` is advanced with the clipped ``v``. The mushroom-body
+            lattice's scheme (:mod:`locomotor.neural.reservoir`).
+        HALF_STEP_V: Former name of ``HALF_STEP_V_CLIPPED`` (an alias; the former string
+            ``"half_step_v"`` is accepted too), kept so that configs naming it run as before.
     """
 
     EULER = "euler"
-    HALF_STEP_V = "half_step_v"
+    IZHIKEVICH_2003 = "izhikevich_2003"
+    HALF_STEP_V_CLIPPED = "half_step_v_clipped"
+    HALF_STEP_V = "half_step_v_clipped"  # an alias: the same member
 
+    @classmethod
+    def _missing_(cls, value: object) -> IzhikevichMethod | None:
+        # The former string value: configs written before the rename still load.
+        return cls.HALF_STEP_V_CLIPPED if value == _FORMER_HALF_STEP_V else None
+
+
+_FORMER_HALF_STEP_V = "half_step_v"
+"""String value of :attr:`IzhikevichMethod.HALF_STEP_V_CLIPPED` before it was renamed."""
 
 _METHOD_CODE: dict[str, int] = {
     IzhikevichMethod.EULER: _EULER,
-    IzhikevichMethod.HALF_STEP_V: _HALF_STEP_V,
+    IzhikevichMethod.IZHIKEVICH_2003: _IZHIKEVICH_2003,
+    IzhikevichMethod.HALF_STEP_V_CLIPPED: _HALF_STEP_V_CLIPPED,
+    _FORMER_HALF_STEP_V: _HALF_STEP_V_CLIPPED,
+}
+_METHOD_OF_CODE: dict[int, IzhikevichMethod] = {
+    _EULER: IzhikevichMethod.EULER,
+    _IZHIKEVICH_2003: IzhikevichMethod.IZHIKEVICH_2003,
+    _HALF_STEP_V_CLIPPED: IzhikevichMethod.HALF_STEP_V_CLIPPED,
 }
 
 
@@ -773,18 +821,32 @@ def _dv_dt(v, u, total, k2, k1, k0):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
+def _clip_v(v):  # pragma: no cover - compiled
+    """``v`` within the guards ``[V_FLOOR_MV, V_CEILING_MV]`` (an overshoot of the 2003 scheme)."""
+    return V_CEILING_MV if v > V_CEILING_MV else (V_FLOOR_MV if v < V_FLOOR_MV else v)
+
+
+@numba.njit(cache=True, inline="always")
 def _update(
-    vi, ui, drive, a, b, c, d, k2, k1, k0, peak, dt, half_step
+    vi, ui, drive, a, b, c, d, k2, k1, k0, peak, dt, scheme
 ):  # pragma: no cover - compiled
     """One neuron's step: ``(v, u, fired)`` after the reset and the guards.
 
-    ``half_step`` must be a compile-time constant where this is inlined into a loop (a
-    run-time flag here would keep the loop from vectorising).
+    ``scheme`` (a kernel code) must be a compile-time constant where this is inlined into a
+    loop (a run-time value here would keep the loop from vectorising).
     """
     # The state entering the step, read clipped to the guards.
     vi = peak if vi > peak else (V_FLOOR_MV if vi < V_FLOOR_MV else vi)
     ui = U_LIMIT if ui > U_LIMIT else (-U_LIMIT if ui < -U_LIMIT else ui)
-    if half_step:
+    if scheme == _IZHIKEVICH_2003:
+        # The published loop: v = v + 0.5 f; v = v + 0.5 f; u = u + a (b v - u), nothing
+        # clipped (the guards only stop an overflow), the spike seen on the overshooting v.
+        half_dt = 0.5 * dt
+        v_half = _clip_v((half_dt * _dv_dt(vi, ui, drive, k2, k1, k0)) + vi)
+        v_new = _clip_v((half_dt * _dv_dt(v_half, ui, drive, k2, k1, k0)) + v_half)
+        u_new = (dt * (a * ((b * v_new) - ui))) + ui
+        fired = not v_new < peak
+    elif scheme == _HALF_STEP_V_CLIPPED:
         half_dt = 0.5 * dt
         v_half = (half_dt * _dv_dt(vi, ui, drive, k2, k1, k0)) + vi
         first = not v_half < peak  # also catches +inf and NaN
@@ -807,7 +869,7 @@ def _update(
 
 @numba.njit(cache=True, inline="always")
 def _neuron_range(
-    total, v, u, spiked, since, start, stop, p, dt, half_step
+    total, v, u, spiked, since, start, stop, p, dt, scheme
 ):  # pragma: no cover - compiled
     """Advance neurons ``start:stop`` sharing the scalar parameters ``p``; returns the spikes."""
     # Loops over views from 0: numba wraps negative indices, and only an index it can prove
@@ -822,7 +884,7 @@ def _neuron_range(
     for i in range(v.shape[0]):
         since[i] += dt
         v[i], u[i], fired = _update(
-            v[i], u[i], total[i], a, b, c, d, k2, k1, k0, peak, dt, half_step
+            v[i], u[i], total[i], a, b, c, d, k2, k1, k0, peak, dt, scheme
         )
         spiked[i] = fired
         n_fired += fired
@@ -830,7 +892,7 @@ def _neuron_range(
 
 
 @numba.njit(cache=True, inline="always")
-def _neuron_columns(total, v, u, spiked, since, p, dt, half_step):  # pragma: no cover - compiled
+def _neuron_columns(total, v, u, spiked, since, p, dt, scheme):  # pragma: no cover - compiled
     """Advance every neuron of one copy, parameters ``p`` per neuron; returns the spikes."""
     a, b, c, d, k2, k1, k0, peak = p
     n_fired = 0
@@ -849,7 +911,7 @@ def _neuron_columns(total, v, u, spiked, since, p, dt, half_step):  # pragma: no
             k0[i],
             peak[i],
             dt,
-            half_step,
+            scheme,
         )
         spiked[i] = fired
         n_fired += fired
@@ -858,11 +920,11 @@ def _neuron_columns(total, v, u, spiked, since, p, dt, half_step):  # pragma: no
 
 @numba.njit(cache=True, inline="always")
 def _neurons_by_method(
-    total, v, u, spiked, since, columns, runs, bounds, dt, half_step
+    total, v, u, spiked, since, columns, runs, bounds, dt, scheme
 ):  # pragma: no cover - compiled
-    """:func:`_neurons` for a ``half_step`` that is a compile-time constant (see there)."""
+    """:func:`_neurons` for a ``scheme`` that is a compile-time constant (see there)."""
     if bounds.shape[0] == 0:
-        return _neuron_columns(total, v, u, spiked, since, columns, dt, half_step)
+        return _neuron_columns(total, v, u, spiked, since, columns, dt, scheme)
     n_fired = 0
     for r in range(bounds.shape[0] - 1):
         k = 8 * r
@@ -878,21 +940,27 @@ def _neurons_by_method(
         )
         start = bounds[r]
         stop = bounds[r + 1]
-        n_fired += _neuron_range(total, v, u, spiked, since, start, stop, p, dt, half_step)
+        n_fired += _neuron_range(total, v, u, spiked, since, start, stop, p, dt, scheme)
     return n_fired
 
 
 @numba.njit(cache=True, inline="always")
 def _neurons(
-    total, v, u, spiked, since, columns, runs, bounds, dt, half_step
+    total, v, u, spiked, since, columns, runs, bounds, dt, scheme
 ):  # pragma: no cover - compiled
     """Advance every neuron of one copy (per run of identical neurons if any); the spikes."""
     # The neuron loops inline _update, whose method branch must be a compile-time constant
     # for them to vectorise: each call below inlines the loops with a literal, so the
-    # run-time flag is tested once per copy, outside them.
-    if half_step:
-        return _neurons_by_method(total, v, u, spiked, since, columns, runs, bounds, dt, True)
-    return _neurons_by_method(total, v, u, spiked, since, columns, runs, bounds, dt, False)
+    # run-time code is tested once per copy, outside them.
+    if scheme == _HALF_STEP_V_CLIPPED:
+        return _neurons_by_method(
+            total, v, u, spiked, since, columns, runs, bounds, dt, _HALF_STEP_V_CLIPPED
+        )
+    if scheme == _IZHIKEVICH_2003:
+        return _neurons_by_method(
+            total, v, u, spiked, since, columns, runs, bounds, dt, _IZHIKEVICH_2003
+        )
+    return _neurons_by_method(total, v, u, spiked, since, columns, runs, bounds, dt, _EULER)
 
 
 @numba.njit(cache=True, inline="always")
@@ -945,7 +1013,6 @@ def _advance(
     kinds, layout, prefetch = _layout_views(network_table, base + _N_LAYOUT, n, n_channels)
     total = _f64(state_table[_S_SCRATCH], n)
     found = _i64(state_table[_S_FOUND], n)
-    half_step = method == _HALF_STEP_V
     size = n * n_channels
     for b in range(n_copies):
         row = current[0] if current.shape[0] == 1 else current[b]
@@ -965,7 +1032,7 @@ def _advance(
         spiked_address = state_table[_S_SPIKED] + b * n
         spiked = _flags(spiked_address, n)
         since = _f64(state_table[_S_SINCE] + 8 * b * n, n)
-        n_fired = _neurons(total, v, u, spiked, since, columns, runs, bounds, dt, half_step)
+        n_fired = _neurons(total, v, u, spiked, since, columns, runs, bounds, dt, method)
         if n_fired > 0:
             _deliver_spikes(
                 spiked, spiked_address, n_fired, since, s0, s1, layout, found, prefetch, replace
@@ -1249,7 +1316,7 @@ class IzhikevichStepper:
         self.network = network
         self.state = state
         self.dt = dt
-        self.method = IzhikevichMethod.EULER if code == _EULER else IzhikevichMethod.HALF_STEP_V
+        self.method = _METHOD_OF_CODE[code]
         self._factors = (factors, replace)  # the table points into them: keep them alive
         self._table = np.array(table, dtype=np.int64)
         self.step = _bind_step(_stepper_entry(), _address(self._table), state.v, self._fallback)

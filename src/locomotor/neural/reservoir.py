@@ -65,7 +65,8 @@ comparison: a neuron firing at every step then outputs 0, and the read-out of a 
 neuron becomes a period-2 sawtooth, which defeats the interpolation of fig. 4.
 
 One step of ``dt`` (1.5 ms): the lattice advances under the input current
-(:func:`~locomotor.neural.izhikevich.step_inplace`), then the read-out filters decay and
+(:func:`~locomotor.neural.izhikevich.step_inplace`, by default with the clipped two-half-step
+scheme, ``HALF_STEP_V_CLIPPED``: see :class:`ReservoirConfig`), then the read-out filters decay and
 receive that step's spikes (the engine's order: decay, then delivery), then ``z`` is read. A
 window (:meth:`Reservoir.run`) starts from rest: the read-outs do not feed back into the
 lattice, so the window of a given input is the same every time it is run.
@@ -231,10 +232,15 @@ class ReservoirConfig:
         weight_scale: Model current per unit of the paper's lattice weight ``W`` (module
             docstring: 20, a mean event peaks at ~0.9 x rheobase).
         dt_ms: Integration step (paper: 1.5 ms).
-        method: Izhikevich integration scheme. The paper names none; the default is
-            Izhikevich's own two-half-step scheme, whose spike counts at 1.5 ms match a
-            0.01 ms reference up to ~3 x rheobase, where plain Euler fires a neuron barely
-            above rheobase within 6 ms instead of ~100 ms.
+        method: Izhikevich integration scheme. The paper names none; the default is the
+            *clipped* two-half-step scheme (``HALF_STEP_V_CLIPPED``, not the published
+            scheme of Izhikevich 2003, see :mod:`locomotor.neural.izhikevich`), whose spike
+            counts at 1.5 ms match a 0.01 ms reference up to ~3 x rheobase: in a 150 ms
+            window 10 and 47 spikes at inputs 37.5 and 100 against 10 and 50. The published
+            scheme advances ``u`` with the overshoot of ``v`` past ``v_peak``, which for this
+            cell's ``b = -0.1`` lowers ``u`` at every spike: 13 and 76 spikes. Plain Euler
+            fires a neuron barely above rheobase within 6 ms instead of ~100 ms. The
+            defaults of ``input_scale`` and ``weight_scale`` were calibrated with it.
         cell: Neuron type of every lattice neuron.
         readout_filter: How spikes become the synaptic outputs ``z``.
     """
@@ -254,7 +260,7 @@ class ReservoirConfig:
     input_scale: float = 7.5
     weight_scale: float = 20.0
     dt_ms: float = 1.5
-    method: iz.IzhikevichMethod = iz.IzhikevichMethod.HALF_STEP_V
+    method: iz.IzhikevichMethod = iz.IzhikevichMethod.HALF_STEP_V_CLIPPED
     cell: iz.IzhikevichPreset = iz.IzhikevichPreset.ARENA_CLASS_1
     readout_filter: ReadoutFilter = ReadoutFilter.SUMMED_ALPHA
 
