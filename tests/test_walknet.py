@@ -293,6 +293,13 @@ def test_compare_experiment_runs_its_four_arms(tmp_path):
     assert metrics["arms"]["attitude_on"]["attitude"] == "on"
     assert metrics["arms"]["attitude_on"]["perturb"] == "terrain"
     assert summary["rms_roll_reduction"] is not None
+    for key in ("rms_pitch_about_mean_reduction", "mean_pitch_deg_attitude_on",
+                "rms_roll_about_mean_deg_attitude_off"):
+        assert summary[key] is not None, key
+    on = metrics["arms"]["attitude_on"]
+    # RMS about level combines the mean tilt and the RMS about the mean.
+    assert on["rms_pitch_deg"] ** 2 == pytest.approx(
+        on["rms_pitch_about_mean_deg"] ** 2 + on["mean_pitch_deg"] ** 2, rel=1e-6)
     for name in ("rules_comparison.png", "attitude_comparison.png", "rules_on_events.json"):
         assert (tmp_path / name).exists()
     with pytest.raises(Exception, match="window_s"):
@@ -345,7 +352,8 @@ def test_attitude_feedback_pushes_the_low_side_down(hexapod, reference, roll, pi
         # moves a CTr.
         controller.joint_command[leg, 1:] = controller.tuning.targets[leg, LATE_STANCE, 1:]
         controller.frozen[leg] = True
-    controller._last_tilt = (roll, pitch)  # a steady tilt
+    controller._last_tilt = (roll, pitch)  # a steady tilt (2.9 degrees, beyond the deadband)
+    controller._slow_tilt[:] = (roll, pitch)
     controller.step(_tilted(controller, roll, pitch), 1e-3)
     for leg in down:
         assert controller.current[leg, DEP] > 0.0 and controller.current[leg, LEV] == 0.0
@@ -360,6 +368,23 @@ def test_attitude_feedback_pushes_the_low_side_down(hexapod, reference, roll, pi
         off.frozen[leg] = True
     off.step(_tilted(off, roll, pitch), 1e-3)
     assert (off.current[:, LEV] == 0.0).all() and (off.current[:, DEP] == 0.0).all()
+
+
+def test_a_tilt_within_the_deadband_moves_no_leg(hexapod, reference):
+    """A steady 0.2 degree pitch (flat ground's mean tilt) is left alone: no CTr drive, no
+    posture change; 0.5 degrees is corrected."""
+    for degrees, acts in ((0.2, False), (0.5, True)):
+        controller = make_controller(hexapod, reference, attitude=True)
+        for leg in range(6):
+            put(controller, leg, LATE_STANCE)
+            controller.joint_command[leg, 1:] = controller.tuning.targets[leg, LATE_STANCE, 1:]
+            controller.frozen[leg] = True
+        pitch = math.radians(degrees)
+        controller._last_tilt = (0.0, pitch)
+        controller._slow_tilt[:] = (0.0, pitch)
+        controller.step(_tilted(controller, 0.0, pitch), 1e-3)
+        moved = controller.current[:, [LEV, DEP]].any() or controller.posture.any()
+        assert moved == acts, degrees
 
 
 def _arm(**settings):
@@ -378,8 +403,10 @@ def test_attitude_control_levels_the_body_on_uneven_terrain():
     off = _arm(duration=6.0, perturb=Perturb.TERRAIN, attitude=Switch.OFF)
     on = _arm(duration=6.0, perturb=Perturb.TERRAIN, attitude=Switch.ON)
     assert off["falls"] == on["falls"] == 0
-    assert on["rms_roll_deg"] <= 0.7 * off["rms_roll_deg"]
-    assert on["rms_pitch_deg"] <= 0.7 * off["rms_pitch_deg"]
+    # About level and about the mean: not only the mean tilt (-6 deg of pitch) removed.
+    for key in ("rms_roll_deg", "rms_pitch_deg", "rms_roll_about_mean_deg",
+                "rms_pitch_about_mean_deg"):
+        assert on[key] <= 0.7 * off[key], (key, on[key], off[key])
 
 
 def test_without_the_rules_the_tripod_drifts_apart_under_pushes():
@@ -390,3 +417,115 @@ def test_without_the_rules_the_tripod_drifts_apart_under_pushes():
     assert on["max_tripod_phase_error"] < 0.1 and on["phase_drift_cycles"] < 0.05
     assert off["phase_drift_cycles"] > 0.5 and off["max_tripod_phase_error"] > 0.3
     assert on["tcs"] > 0.75 > off["tcs"]
+
+
+# --- joint traces against the reference: phase-aligned and uniformly timed --------------
+
+
+def _synthetic_walk(reference, phase_durations, dt=2e-3):
+    """Joint traces that follow the reference exactly, each phase lasting as given.
+
+    ``phase_durations(leg, k, phase)`` is the duration of the leg's k-th phase, s; legs of the
+    second tripod start at early swing. Returns (events, times, joint_pos (T, 18)).
+    """
+    from locomotor.control.walknet.controller import TRIPOD_A
+
+    starts = reference.path.phase_starts()
+    times = np.arange(0.0, 12.0, dt)
+    joint_pos = np.zeros((times.size, 18))
+    events = []
+    for leg in range(6):
+        phase = EARLY_STANCE if leg in TRIPOD_A else EARLY_SWING
+        knots_t, knots_tau, t, cycle, k = [0.0], [starts[phase]], 0.0, 0, 0
+        while t < times[-1] + 1.0:
+            events.append((t, leg, phase))
+            t += phase_durations(leg, k, phase)
+            phase, k = (phase + 1) % 4, k + 1
+            cycle += phase == EARLY_STANCE
+            knots_t.append(t)
+            knots_tau.append(cycle + starts[phase])
+        tau = np.interp(times, knots_t, knots_tau)
+        joint_pos[:, 3 * leg : 3 * leg + 3] = reference.at(tau)[:, leg]
+    events.sort()
+    return events, times, joint_pos
+
+
+def _both_fits(reference, events, times, joint_pos):
+    from locomotor.control.walknet.analysis import (
+        fit_to_reference,
+        fit_to_uniform_reference,
+        mean_step_period,
+    )
+
+    period = mean_step_period(events, 1.0)
+    aligned = fit_to_reference(events, times, joint_pos, reference, 1.0)
+    uniform = fit_to_uniform_reference(times, joint_pos, reference, period, 1.0)
+    return period, aligned, uniform
+
+
+def test_a_perfect_trace_fits_both_references(reference):
+    shares = np.diff(reference.path.phase_starts())
+    events, times, joint_pos = _synthetic_walk(reference, lambda leg, k, p: 0.15 * shares[p])
+    period, aligned, uniform = _both_fits(reference, events, times, joint_pos)
+    assert period == pytest.approx(0.15, rel=1e-9)
+    for kind, fit in (("phase_aligned", aligned), ("uniform", uniform)):
+        assert max(fit[f"rms_error_deg_{kind}"]) < 0.05, kind
+        assert min(fit[f"coxa_correlation_{kind}"]) > 0.9999, kind
+
+
+@pytest.mark.parametrize("timing", ["jitter", "drift"])
+def test_timing_errors_count_against_the_uniform_reference_only(reference, timing):
+    """Phases of random length (jitter) or a period that slows down over the walk (drift):
+    the phase-aligned reference follows every event and aligns them away; the uniformly
+    timed one keeps them as error."""
+    shares = np.diff(reference.path.phase_starts())
+    rng = np.random.default_rng(0)
+    jitter = 1.0 + 0.3 * rng.uniform(-1.0, 1.0, size=(6, 400))
+
+    def durations(leg, k, phase):
+        if timing == "jitter":
+            return 0.15 * shares[phase] * jitter[leg, k]
+        return 0.15 * shares[phase] * (0.8 + 0.4 * min(k / 320.0, 1.0))
+
+    events, times, joint_pos = _synthetic_walk(reference, durations)
+    _, aligned, uniform = _both_fits(reference, events, times, joint_pos)
+    assert max(aligned["rms_error_deg_phase_aligned"]) < 0.5
+    assert min(aligned["coxa_correlation_phase_aligned"]) > 0.999
+    assert min(uniform["rms_error_deg_uniform"]) > 10 * max(aligned["rms_error_deg_phase_aligned"])
+    assert max(uniform["rms_error_deg_uniform"]) > 3.0
+    assert max(uniform["coxa_correlation_uniform"]) < 0.9
+
+
+def test_uniform_reference_refuses_a_bad_period(reference):
+    from locomotor.control.walknet.analysis import fit_to_uniform_reference
+
+    with pytest.raises(ValueError, match="period_s"):
+        fit_to_uniform_reference(np.zeros(20), np.zeros((20, 18)), reference, 0.0, 0.0)
+
+
+def _attitude_rms(**settings):
+    """RMS roll and pitch after 1 s, deg, about level and about the mean, from the recording."""
+    from locomotor.analysis.gait import rms_deg, roll_pitch_yaw
+    from locomotor.experiments import walknet
+
+    config = walknet.WalknetConfig(**settings)
+    prepared = walknet.prepare(config)
+    result = prepared.loop.run(config.duration, np.random.default_rng(0))
+    assert result.unstable is None
+    rec = result.recording
+    rpy = roll_pitch_yaw(rec.body_quat[rec.time >= 1.0])
+    return {f"{name} {about}": rms_deg(rpy[:, k], about_mean=about == "about mean")
+            for k, name in enumerate(("roll", "pitch")) for about in ("about level",
+                                                                      "about mean")}
+
+
+def test_attitude_control_does_not_shake_level_walking():
+    """On flat ground the body's tilt is the gait's own rocking: with attitude control on,
+    RMS roll and pitch, about level and about the mean, stay within 3% (plus 0.01 deg) of
+    the walk without it."""
+    from locomotor.experiments.walknet import Switch
+
+    off = _attitude_rms(duration=4.0, attitude=Switch.OFF)
+    on = _attitude_rms(duration=4.0, attitude=Switch.ON)
+    for key, value in on.items():
+        assert value <= 1.03 * off[key] + 0.01, (key, value, off[key])

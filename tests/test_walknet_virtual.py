@@ -196,15 +196,74 @@ def test_virtual_walk_same_seed_same_result(hexapod, reference, real_walk):
     assert not np.array_equal(a.joint_cmd, c.joint_cmd)
 
 
+ESTIMATOR_TOLERANCE = 0.01
+"""Mean absolute prediction error the estimator must stay under, share of the period.
+
+The README's figure is 0.5% (0.73 ms of the 147 ms cycle, ``walknet-v1 --set
+sensors=virtual``: learned from 4.5 s, scored over the next 4.5 s). This test learns from
+2 s (about 13 cycles) and scores the 2 s after a 1 s warm-up of a walk of another seed,
+which gives 0.49-0.54% for seeds 1-3; the bound doubles the claim to leave room for the
+shorter walks, and still rejects a period learned 5% too long (tested below)."""
+
+
 def test_estimator_predicts_the_real_sensor_events(hexapod, reference, real_walk):
     timing, _ = real_walk
-    estimator = PhaseEstimator(timing)
+    estimator = PhaseEstimator(timing, t_start=1.0)
     controller, _, summary = _walk(hexapod, reference, 1, 3.0, estimator=estimator)
     assert summary["falls"] == 0
     result = estimator.summary()
-    # Every phase entry but each leg's first is predicted and scored.
-    n_entries = sum(1 for _, _, code in controller.events if code < N_PHASES)
-    assert result["count"] + result["mismatches"] == n_entries - N_LEGS
+    # Every phase entry after the warm-up but each leg's first is predicted and scored.
+    n_entries = sum(1 for t, _, code in controller.events if code < N_PHASES and t >= 1.0)
+    assert n_entries - N_LEGS <= result["count"] + result["mismatches"] <= n_entries
     assert result["mismatches"] == 0
-    assert result["mean_abs_error_share"] < 0.1
+    assert result["mean_abs_error_share"] < ESTIMATOR_TOLERANCE
     assert estimator.errors().size == result["count"]
+    # The bound rejects a period learned 5% too long (a bound of 10% would not).
+    off = LearnedTiming(period_s=1.05 * timing.period_s, phases=timing.phases)
+    wrong = PhaseEstimator(off, t_start=1.0)
+    wrong.update(controller.events, controller.time)
+    assert wrong.summary()["mean_abs_error_share"] > ESTIMATOR_TOLERANCE
+
+
+def _nan_after(monkeypatch, t_bad):
+    """Make every Walknet controller command NaN from ``t_bad`` s on (an instability)."""
+    original = WalknetController.step
+
+    def step(self, observation, dt):
+        command = original(self, observation, dt)
+        if self.time >= t_bad:
+            command[:] = np.nan
+        return command
+
+    monkeypatch.setattr(WalknetController, "step", step)
+
+
+def test_an_unstable_learning_walk_ends_like_any_unstable_run(tmp_path, monkeypatch):
+    """The real-sensor walk the virtual sensors learn from goes unstable at 0.8 s: the run
+    returns its metrics with ``unstable`` saying when and in which walk, keeps what was
+    recorded, and the CLI exits 3 with one line."""
+    import json
+    import re
+
+    from locomotor import cli
+    from locomotor.experiments import walknet
+    from locomotor.experiments.registry import RunOptions
+
+    _nan_after(monkeypatch, 0.8)
+    config = walknet.WalknetConfig(duration=0.6, learn_s=1.5, warmup_s=0.5,
+                                   sensors=walknet.Sensors.VIRTUAL)
+    metrics = walknet.run(config, RunOptions(out_dir=tmp_path / "lib", progress=False))
+    when = re.match(r"simulation unstable at t = ([0-9.]+) s", metrics["unstable"])
+    assert when is not None and abs(float(when.group(1)) - 0.8) <= 2e-3  # the control step
+    assert "learn" in metrics["unstable"] and metrics["unstable_in"] == "learning_walk"
+    saved = json.loads((tmp_path / "lib" / "metrics.json").read_text())
+    assert saved["unstable"] == metrics["unstable"]
+    recorded = np.load(tmp_path / "lib" / "timeseries.npz")["time"]
+    assert 0.7 < recorded[-1] <= 0.81
+    assert (tmp_path / "lib" / "events.json").exists()
+    status = cli.main(["run", "walknet-v1", "--out", str(tmp_path / "cli"), "--no-progress",
+                       "--set", "sensors=virtual", "--set", "learn_s=1.5", "--set",
+                       "duration=0.6", "--set", "warmup_s=0.5"])
+    assert status == cli.EXIT_UNSTABLE
+    assert json.loads((tmp_path / "cli" / "metrics.json").read_text())["unstable_in"] == (
+        "learning_walk")

@@ -21,6 +21,8 @@ from locomotor.bodies.hexapod import fly
 from locomotor.bodies.legs import LEG_NAMES
 from locomotor.control.walknet.analysis import (
     fit_to_reference,
+    fit_to_uniform_reference,
+    mean_step_period,
     phase_drift,
     phase_series,
     tripod_error,
@@ -30,7 +32,7 @@ from locomotor.experiments.checks import positive_fields, warmup
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
-from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
+from locomotor.sim.loop import ClosedLoop, RunResult, SimulationUnstable, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
 from locomotor.sim.perturbation import LateralPushes
 from locomotor.sim.rates import Rates
@@ -75,7 +77,9 @@ class WalknetConfig:
         period_s: Reference step cycle the leg networks are tuned to, s.
         attitude_kp: Attitude controller: CTr speed per radian of tilt, 1/s.
         attitude_kd: Attitude controller: CTr speed per tilt speed.
-        attitude_ki: Attitude controller: posture offset speed per radian of tilt, 1/s.
+        attitude_ki: Attitude controller: speed of the body's posture tilt per radian of
+            tilt, 1/s.
+        attitude_deadband_deg: Attitude controller: tilt left alone, degrees.
         push_force_bw: Push force, share of the body weight.
         push_duration_s: Duration of a push, s.
         push_interval_s: Mean time between pushes, s.
@@ -100,6 +104,7 @@ class WalknetConfig:
     attitude_kp: float = 10.0
     attitude_kd: float = 1.0
     attitude_ki: float = 2.0
+    attitude_deadband_deg: float = 0.3
     push_force_bw: float = 0.05
     push_duration_s: float = 0.05
     push_interval_s: float = 1.0
@@ -117,7 +122,7 @@ class WalknetConfig:
                                "push_interval_s", "terrain_amplitude_bl", "terrain_cell_bl",
                                "physics_dt", "control_dt", "record_dt",
                                "contact_threshold_bw"))
-        for name in ("attitude_kp", "attitude_kd", "attitude_ki"):
+        for name in ("attitude_kp", "attitude_kd", "attitude_ki", "attitude_deadband_deg"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ConfigError(f"{name} = {value!r}: expected a number >= 0")
@@ -188,6 +193,7 @@ def prepare(config: WalknetConfig, hexapod: HexapodModel | None = None) -> Prepa
             attitude_kp=config.attitude_kp,
             attitude_kd=config.attitude_kd,
             attitude_ki=config.attitude_ki,
+            attitude_deadband_deg=config.attitude_deadband_deg,
         ),
     )
     pushes = None
@@ -226,8 +232,7 @@ def walk_metrics(prepared: PreparedWalknet, result: RunResult) -> dict[str, Any]
     )
     times, phases = phase_series(controller.events, warmup)
     errors = tripod_error(phases)
-    fit = fit_to_reference(controller.events, rec.time, rec.joint_pos, controller.reference,
-                           warmup)
+    fit = _joint_fit(prepared, rec.time, rec.joint_pos, warmup)
     blocked = [code for _, _, code in controller.events if code >= 4]
     path = _path_speed(rec.time, rec.body_pos, times)
     metrics.update(
@@ -243,6 +248,10 @@ def walk_metrics(prepared: PreparedWalknet, result: RunResult) -> dict[str, Any]
         contact_leg_phases=dict(zip(LEG_NAMES, summary["leg_phases"], strict=True)),
         rms_roll_deg=summary["rms_roll_deg"],
         rms_pitch_deg=summary["rms_pitch_deg"],
+        rms_roll_about_mean_deg=summary["rms_roll_about_mean_deg"],
+        rms_pitch_about_mean_deg=summary["rms_pitch_about_mean_deg"],
+        mean_roll_deg=summary["mean_roll_deg"],
+        mean_pitch_deg=summary["mean_pitch_deg"],
         heading_drift_deg=summary["heading_drift_deg"],
         cycles=int(len(times)),
         step_period_s=float(np.diff(times).mean()) if len(times) > 1 else None,
@@ -250,9 +259,7 @@ def walk_metrics(prepared: PreparedWalknet, result: RunResult) -> dict[str, Any]
         mean_tripod_phase_error=float(np.nanmean(errors)) if np.isfinite(errors).any() else None,
         phase_drift_cycles=phase_drift(phases),
         rule_holds=len(blocked),
-        joint_rms_error_deg=dict(zip(("ThC", "CTr", "FTi"), fit["rms_error_deg"] or [],
-                                     strict=False)),
-        coxa_correlation=dict(zip(LEG_NAMES, fit["coxa_correlation"] or [], strict=False)),
+        **fit,
         measured_from_s=warmup,
     )
     pushes = prepared.loop.perturbation
@@ -260,6 +267,33 @@ def walk_metrics(prepared: PreparedWalknet, result: RunResult) -> dict[str, Any]
         metrics.update(_push_response(pushes, rec.time, rec.body_pos, rec.body_quat,
                                       spec.body_length))
     return json_clean(metrics)
+
+
+def _joint_fit(
+    prepared: PreparedWalknet, times: np.ndarray, joint_pos: np.ndarray, t_start: float
+) -> dict[str, Any]:
+    """Joint traces against the reference, phase-aligned and uniformly timed.
+
+    ``joint_rms_error_deg_phase_aligned`` and ``coxa_correlation_phase_aligned``: the
+    reference time-warped by the networks' own phase events (timing errors aligned away);
+    ``..._uniform``: the reference stretched by one constant factor onto the walk's mean
+    step period (``uniform_reference_period_s``), one constant phase offset per leg
+    (timing errors count).
+    """
+    controller = prepared.controller
+    reference, joints = controller.reference, ("ThC", "CTr", "FTi")
+    aligned = fit_to_reference(controller.events, times, joint_pos, reference, t_start)
+    period = mean_step_period(controller.events, t_start)
+    uniform: dict[str, Any] = {}
+    if period is not None:
+        uniform = fit_to_uniform_reference(times, joint_pos, reference, period, t_start)
+    out: dict[str, Any] = {"uniform_reference_period_s": period}
+    for kind, fit in (("phase_aligned", aligned), ("uniform", uniform)):
+        out[f"joint_rms_error_deg_{kind}"] = dict(
+            zip(joints, fit.get(f"rms_error_deg_{kind}") or [], strict=False))
+        out[f"coxa_correlation_{kind}"] = dict(
+            zip(LEG_NAMES, fit.get(f"coxa_correlation_{kind}") or [], strict=False))
+    return out
 
 
 def _push_response(
@@ -308,10 +342,42 @@ def _path_speed(
     return length / float(times[rows[-1]] - times[rows[0]])
 
 
+def learning_walk(prepared: PreparedWalknet, seed: int, progress: Any = None) -> RunResult:
+    """Walk ``learn_s`` on the real sensors: the walk the virtual sensors learn from."""
+    prepared.controller.virtual = None
+    return prepared.loop.run(prepared.config.learn_s, np.random.default_rng(seed),
+                             progress=progress)
+
+
+def learning_unstable_message(unstable: SimulationUnstable, learn_s: float) -> str:
+    """Where and when the learning walk went unstable, for ``metrics["unstable"]``."""
+    return (f"simulation unstable at t = {unstable.time:.4f} s of the real-sensor walk the "
+            f"virtual sensors learn from (learn_s = {learn_s:g} s; the virtual-sensor walk "
+            f"did not start): {unstable.reason}")
+
+
 def learn_virtual_sensors(
     prepared: PreparedWalknet, seed: int, progress: Any = None
 ) -> tuple[Any, dict[str, Any]]:
     """Walk ``learn_s`` on the real sensors and learn their event timing into a CPG.
+
+    Returns:
+        ``(virtual_sensors, learning_metrics)`` (see :func:`learn_from_walk`).
+
+    Raises:
+        SimulationUnstable: The walk to learn from went unstable.
+    """
+    result = learning_walk(prepared, seed, progress)
+    if result.unstable is not None:
+        raise SimulationUnstable(
+            result.unstable.time,
+            f"in the real-sensor walk the virtual sensors learn from: {result.unstable.reason}",
+        )
+    return learn_from_walk(prepared, result)
+
+
+def learn_from_walk(prepared: PreparedWalknet, result: RunResult) -> tuple[Any, dict[str, Any]]:
+    """Learn the event timing of a finished :func:`learning_walk` into a CPG.
 
     The virtual sensors learn from the whole walk after the warm-up. The internal
     estimator learns from its first half and predicts each next event of the second half
@@ -323,10 +389,6 @@ def learn_virtual_sensors(
     from locomotor.control.walknet.virtual import PhaseEstimator, VirtualSensors, learn_timing
 
     config = prepared.config
-    prepared.controller.virtual = None
-    result = prepared.loop.run(config.learn_s, np.random.default_rng(seed), progress=progress)
-    if result.unstable is not None:
-        raise RuntimeError(f"the real-sensor walk to learn from failed: {result.unstable}")
     events = list(prepared.controller.events)
     real = walk_metrics(prepared, result)
     timing = learn_timing(events, config.warmup_s, config.learn_s)
@@ -386,7 +448,7 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
     ``events.json`` (the networks' event log) and PNG plots; ``options.video`` adds
     ``video.mp4``.
     """
-    from locomotor.experiments.output import ProgressBar, attach_video, finish_run
+    from locomotor.experiments.output import ProgressBar, attach_video
 
     prepared = prepare(config)  # every check happens here, before anything is written
     out_dir = start_run(options.out_dir, config, options.seed)
@@ -396,10 +458,40 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
     total = config.duration + (config.learn_s if config.sensors is Sensors.VIRTUAL else 0.0)
     with ProgressBar(config.rates().control_steps(total), enabled=options.progress) as bar:
         if config.sensors is Sensors.VIRTUAL:
-            virtual, learning = learn_virtual_sensors(prepared, options.seed, bar.update)
+            learned = learning_walk(prepared, options.seed, bar.update)
+            if learned.unstable is not None:
+                return _finish_unstable_learning(prepared, learned, out_dir, video, notes)
+            virtual, learning = learn_from_walk(prepared, learned)
             prepared.controller.virtual = virtual
         result = prepared.loop.run(config.duration, np.random.default_rng(options.seed),
                                    progress=bar.update, on_sample=on_sample)
+    return _finish(prepared, result, learning, out_dir, video, notes)
+
+
+def _finish_unstable_learning(
+    prepared: PreparedWalknet, learned: RunResult, out_dir: Path, video: Any, notes: list[str]
+) -> dict[str, Any]:
+    """End a run whose learning walk went unstable like any unstable run.
+
+    What the learning walk recorded is written as the run's ``timeseries.npz`` and
+    ``events.json``, and measured; ``unstable`` says when and in which walk.
+    """
+    assert learned.unstable is not None
+    message = learning_unstable_message(learned.unstable, prepared.config.learn_s)
+    metrics = _finish(prepared, learned, None, out_dir, video, notes)
+    metrics.update(unstable=message, unstable_in="learning_walk")
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    return metrics
+
+
+def _finish(
+    prepared: PreparedWalknet, result: RunResult, learning: dict[str, Any] | None,
+    out_dir: Path, video: Any, notes: list[str],
+) -> dict[str, Any]:
+    """Write the recording, event log, plots and metrics of the run's last walk."""
+    from locomotor.experiments.output import finish_run
+
+    config = prepared.config
     result.recording.save(str(out_dir / "timeseries.npz"))
     metrics = walk_metrics(prepared, result)
     metrics["sensors"] = config.sensors.value

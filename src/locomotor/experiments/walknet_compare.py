@@ -51,7 +51,9 @@ class WalknetCompareConfig:
         terrain_seed: Seed of the terrain.
         attitude_kp: Attitude controller: CTr speed per radian of tilt, 1/s.
         attitude_kd: Attitude controller: CTr speed per tilt speed.
-        attitude_ki: Attitude controller: posture offset speed per radian of tilt, 1/s.
+        attitude_ki: Attitude controller: speed of the body's posture tilt per radian of
+            tilt, 1/s.
+        attitude_deadband_deg: Attitude controller: tilt left alone, degrees.
         window_s: Window of the TCS-over-time curve, s.
         warmup_s: Seconds skipped by the metrics.
     """
@@ -66,6 +68,7 @@ class WalknetCompareConfig:
     attitude_kp: float = 10.0
     attitude_kd: float = 1.0
     attitude_ki: float = 2.0
+    attitude_deadband_deg: float = 0.3
     window_s: float = 2.0
     warmup_s: float = 1.0
 
@@ -91,6 +94,7 @@ class WalknetCompareConfig:
             attitude_kp=self.attitude_kp,
             attitude_kd=self.attitude_kd,
             attitude_ki=self.attitude_ki,
+            attitude_deadband_deg=self.attitude_deadband_deg,
             warmup_s=self.warmup_s,
         )
         settings = {
@@ -198,6 +202,16 @@ def run(config: WalknetCompareConfig, options: RunOptions) -> dict[str, Any]:
         "tcs_rules_on": arms["rules_on"].get("tcs"),
         "rms_roll_reduction": _reduction(off.get("rms_roll_deg"), on.get("rms_roll_deg")),
         "rms_pitch_reduction": _reduction(off.get("rms_pitch_deg"), on.get("rms_pitch_deg")),
+        # About level, a constant tilt removed counts as levelling; about the mean it does
+        # not, so both are reported, and the mean tilt of each arm beside them.
+        "rms_roll_about_mean_reduction": _reduction(off.get("rms_roll_about_mean_deg"),
+                                                    on.get("rms_roll_about_mean_deg")),
+        "rms_pitch_about_mean_reduction": _reduction(off.get("rms_pitch_about_mean_deg"),
+                                                     on.get("rms_pitch_about_mean_deg")),
+        **{f"{key}_{arm}": arms[arm].get(key)
+           for arm in ("attitude_off", "attitude_on")
+           for key in ("rms_roll_deg", "rms_pitch_deg", "rms_roll_about_mean_deg",
+                       "rms_pitch_about_mean_deg", "mean_roll_deg", "mean_pitch_deg")},
         "seed": options.seed,
     }
     (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")

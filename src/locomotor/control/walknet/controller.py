@@ -75,12 +75,23 @@ class WalknetParams:
             action on the tilt).
         attitude_kd: CTr speed per tilt speed (proportional action; flies sense body
             rotation rates with their halteres).
-        attitude_ki: Speed of a stance leg's CTr posture offset per radian of tilt, 1/s:
-            the part of the correction that lasts from one step to the next.
+        attitude_ki: Integral action: speed of the body's posture tilt per radian of body
+            tilt, 1/s; every leg's CTr posture offset is that tilt at the leg's place, so
+            the correction lasts from one step to the next.
         posture_gain: Speed at which a CTr whose phase motion is done follows its posture
             offset, 1/s.
         posture_limit_deg: Largest posture offset, degrees.
-        tilt_tau_ms: Time constant of the low-pass filter on roll and pitch, ms.
+        attitude_deadband_deg: Roll and pitch within this of level are left alone; the
+            controller acts on the tilt beyond it, degrees. On flat ground the tilt is
+            the gait's own rocking (twice per step, about 1 degree, halved by the
+            filter) about a mean tilt of 0.2 degrees; reacting to it, the attitude
+            controller made level walking worse.
+        tilt_tau_ms: Time constant of the low-pass filter on roll and pitch, ms (20 ms
+            halves the tripod gait's rocking at 13.6 Hz; the terrain's tilt changes
+            below 2 Hz).
+        posture_tau_ms: Time constant of the slower low-pass on roll and pitch that the
+            posture integral reads, ms: longer than a step, so the rocking averages out
+            and only a tilt that lasts, beyond the deadband, moves the posture.
         gc_hold_ms: Unbroken ground contact that counts as a touch-down, ms (so a foot
             that bounces off is not yet in stance for rule 1).
         min_dwell: Share of a phase's reference duration before a sensor may end it.
@@ -100,18 +111,22 @@ class WalknetParams:
     attitude_ki: float = 2.0
     posture_gain: float = 50.0
     posture_limit_deg: float = 20.0
-    tilt_tau_ms: float = 10.0
+    attitude_deadband_deg: float = 0.3
+    tilt_tau_ms: float = 20.0
+    posture_tau_ms: float = 200.0
     gc_hold_ms: float = 10.0
     min_dwell: float = 0.3
     initial_noise_mv: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("period_s", "neural_dt_ms", "rate_tau_ms", "max_rate_hz", "tilt_tau_ms"):
+        for name in ("period_s", "neural_dt_ms", "rate_tau_ms", "max_rate_hz", "tilt_tau_ms",
+                     "posture_tau_ms"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
         for name in ("attitude_kp", "attitude_kd", "attitude_ki", "posture_gain",
-                     "posture_limit_deg", "initial_noise_mv", "gc_hold_ms"):
+                     "posture_limit_deg", "attitude_deadband_deg", "initial_noise_mv",
+                     "gc_hold_ms"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value!r}: expected a finite number >= 0")
@@ -130,6 +145,8 @@ class WalknetController:
         phase: (6,) current phase of each leg (EARLY_STANCE..LATE_SWING).
         command: (18,) joint commands, rad (a view of ``joint_command``).
         current: (6, 6) motor-neuron currents of the step being run.
+        posture: (6,) CTr posture offset of each leg, rad (attitude control).
+        posture_tilt: (2,) integrated roll and pitch the offsets level, rad.
         events: The event log: list of (time s, leg, code), code a phase entered or
             ``kernel.BLOCKED_SWING`` / ``kernel.BLOCKED_STANCE``.
         virtual: Virtual sensors that replace the real ones when set (see
@@ -180,6 +197,7 @@ class WalknetController:
         self.settled = np.zeros(N_LEGS, dtype=np.bool_)
         self.contact_time = np.zeros(N_LEGS)
         self.posture = np.zeros(N_LEGS)
+        self.posture_tilt = np.zeros(2)
         self.joint_command = np.zeros((N_LEGS, N_JOINTS))
         self.command = self.joint_command.reshape(-1)
         self.current = np.zeros((N_LEGS, N_MOTOR))
@@ -192,6 +210,7 @@ class WalknetController:
         self.virtual = None
         self.time = 0.0
         self._last_tilt: tuple[float, float] | None = None
+        self._slow_tilt = np.zeros(2)
         self._signals = np.zeros(2 * N_LEGS)
         self.signal_names = tuple(f"{leg}_phase" for leg in LEG_NAMES) + tuple(
             f"{leg}_held" for leg in LEG_NAMES
@@ -221,6 +240,7 @@ class WalknetController:
         self.settled[:] = True
         self.contact_time[:] = 0.0
         self.posture[:] = 0.0
+        self.posture_tilt[:] = 0.0
         self.neurons.v[:] = -65.0 + p.initial_noise_mv * rng.standard_normal(N_LEGS * N_MOTOR)
         self.neurons.u[:] = self.network.neurons.b * self.neurons.v
         self.neurons.spiked[:] = False
@@ -229,6 +249,7 @@ class WalknetController:
         self.events = [(0.0, leg, int(self.phase[leg])) for leg in range(N_LEGS)]
         self.time = 0.0
         self._last_tilt = None
+        self._slow_tilt[:] = 0.0
         if self.virtual is not None:
             self.virtual.reset(rng)
 
@@ -249,15 +270,23 @@ class WalknetController:
         raw_roll, raw_pitch = _roll_pitch(observation.body_quat)
         if self._last_tilt is None:
             self._last_tilt = (raw_roll, raw_pitch)
+            self._slow_tilt[:] = (raw_roll, raw_pitch)
         # Low-pass the attitude (time constant tilt_tau_ms): foot impacts shake the body at
         # frequencies no leg can follow, and every spike they caused would move a joint.
         last_roll, last_pitch = self._last_tilt
         alpha = min(1.0, dt * 1e3 / p.tilt_tau_ms)
         roll = last_roll + alpha * (raw_roll - last_roll)
         pitch = last_pitch + alpha * (raw_pitch - last_pitch)
-        roll_rate = (roll - last_roll) / dt
-        pitch_rate = (pitch - last_pitch) / dt
         self._last_tilt = (roll, pitch)
+        slow = self._slow_tilt
+        slow += min(1.0, dt * 1e3 / p.posture_tau_ms) * (np.array((raw_roll, raw_pitch)) - slow)
+        # The controller acts on the tilt beyond the deadband only.
+        band = math.radians(p.attitude_deadband_deg)
+        roll, pitch = _beyond(roll, band), _beyond(pitch, band)
+        roll_rate = (roll - _beyond(last_roll, band)) / dt
+        pitch_rate = (pitch - _beyond(last_pitch, band)) / dt
+        if p.attitude:
+            self._integrate_posture(_beyond(slow[0], band), _beyond(slow[1], band), dt)
         virtual_events = self._no_virtual
         if self.virtual is not None:
             virtual_events = self.virtual.step(self, observation, dt)
@@ -291,9 +320,7 @@ class WalknetController:
             self._attitude_weight,
             p.attitude_kp if p.attitude else 0.0,
             p.attitude_kd if p.attitude else 0.0,
-            p.attitude_ki if p.attitude else 0.0,
             p.posture_gain,
-            math.radians(p.posture_limit_deg),
             self.posture,
             self.joint_command,
             self._trace,
@@ -312,6 +339,29 @@ class WalknetController:
             step(self._current_flat)
             counts += spiked
         return self.command
+
+    def _integrate_posture(self, roll: float, pitch: float, dt: float) -> None:
+        """Integral action of the attitude controller: one posture plane for the body.
+
+        The body's roll and pitch (their slow low-pass, ``posture_tau_ms``, beyond the
+        deadband) are integrated at every step into a posture tilt, and
+        each leg's CTr offset is that tilt at the leg's place (``-(x_leg pitch - side_leg
+        roll)``). The integral is of the body's tilt, not gated by each leg's stance: a
+        per-leg integral over the leg's own stance picks up the part of the gait's tilt
+        oscillation that coincides with that stance, which has a mean of its own even when
+        the body is level on average, so the offsets drift into a tilted posture. This
+        integral rests only when the body's lasting tilt is within the deadband: on flat
+        ground it leaves the posture alone (levelling the walk's mean tilt of 0.2 degrees
+        made its rocking larger).
+        """
+        p = self.params
+        limit = math.radians(p.posture_limit_deg)
+        tilt = self.posture_tilt
+        tilt[0] = min(max(tilt[0] + p.attitude_ki * roll * dt, -limit), limit)
+        tilt[1] = min(max(tilt[1] + p.attitude_ki * pitch * dt, -limit), limit)
+        weight = self._attitude_weight
+        offset = -(weight[:, 0] * tilt[1] - weight[:, 1] * tilt[0])
+        np.clip(offset, -limit, limit, out=self.posture)
 
     def signals(self) -> np.ndarray:
         """Each leg's phase (0 early stance .. 3 late swing) and whether a rule holds it."""
@@ -333,6 +383,15 @@ class WalknetController:
                 for sensor, phase in names.items()
             }
         return table
+
+
+def _beyond(angle: float, band: float) -> float:
+    """The part of ``angle`` beyond ``band`` on either side (0 inside it)."""
+    if angle > band:
+        return angle - band
+    if angle < -band:
+        return angle + band
+    return 0.0
 
 
 def _roll_pitch(quat: np.ndarray) -> tuple[float, float]:

@@ -86,9 +86,7 @@ def control_step(
     attitude_weight,
     attitude_kp,
     attitude_kd,
-    attitude_ki,
     posture_gain,
-    posture_limit,
     posture,
     command,
     trace,
@@ -132,11 +130,10 @@ def control_step(
         attitude_weight: (6, 2) fore-aft and lateral position of each leg (sign, scale).
         attitude_kp: CTr speed per radian of tilt, 1/s (integral action on the tilt).
         attitude_kd: CTr speed per tilt speed (proportional action).
-        attitude_ki: Speed of each leg's posture offset per radian of tilt, 1/s.
         posture_gain: Speed at which a held CTr follows its posture offset, 1/s.
-        posture_limit: Largest posture offset, rad.
-        posture: (6,) CTr posture offset of each leg, rad (updated): added to every CTr
-            target, so the correction outlasts the stance it was made in.
+        posture: (6,) CTr posture offset of each leg, rad (read; set by the controller
+            from the body's integrated tilt): added to every CTr target, so the
+            correction outlasts the stance it was made in.
         command: (6, 3) joint commands (the efference copy the position sensors read).
         trace: (36,) spike-rate traces, Hz.
         gain: (6, 3) rad per spike.
@@ -261,15 +258,20 @@ def control_step(
             # CTr speed kp * tilt + kd * tilt rate (kd: CTr angle in proportion to the tilt).
             tilt = attitude_weight[leg, 0] * pitch - attitude_weight[leg, 1] * roll
             tilt_rate = attitude_weight[leg, 0] * pitch_rate - attitude_weight[leg, 1] * roll_rate
-            # The posture offset integrates the tilt; a CTr whose motion is done follows it.
-            offset = posture[leg] - attitude_ki * tilt * dt
-            posture[leg] = min(max(offset, -posture_limit), posture_limit)
+            # A CTr whose motion is done follows the leg's posture offset.
             speed = -(attitude_kp * tilt + attitude_kd * tilt_rate)  # CTr speed, rad/s
             if frozen[leg, CTR]:
                 a = base + 2 * CTR
                 pending = gain[leg, CTR] * (trace[a] - trace[a + 1]) * tau_s
                 error = targets[leg, p, CTR] + posture[leg] - command[leg, CTR] - pending
-                speed += posture_gain * error
+                # Within one spike of its target the joint holds: the position sensor
+                # stops it up to a spike past the target, and servoing that remainder
+                # makes the pair chatter a spike each way, which shakes every stance leg.
+                spike = gain[leg, CTR]
+                if error > spike:
+                    speed += posture_gain * (error - spike)
+                elif error < -spike:
+                    speed += posture_gain * (error + spike)
             extra = speed / gain[leg, CTR]
             if extra < 0.0:
                 drive[2 * CTR + 1] -= extra  # depressor
