@@ -115,3 +115,52 @@ def test_the_best_climb_is_the_highest_reward_earliest_on_a_tie():
 def test_bad_settings_are_named(settings, field):
     with pytest.raises(ConfigError, match=field):
         climb_learn.ClimbLearnConfig(**settings)
+
+
+@pytest.mark.parametrize("line", ["[1, 2]", "3", '"trial"', "null"])
+def test_a_log_line_that_is_json_but_not_a_record_is_named(straight, tmp_path, line):
+    out = tmp_path / "odd"
+    out.mkdir()
+    (out / "config.json").write_text((straight[0] / "config.json").read_text())
+    first = (straight[0] / "trials.jsonl").read_text().splitlines()[0]
+    (out / "trials.jsonl").write_text(f"{first}\n{line}\n")
+    with pytest.raises(ValueError, match=r"trials.jsonl: line 2 holds .*expected a JSON object"):
+        read_log(out / "trials.jsonl")
+    with pytest.raises(ConfigError, match="line 2"):
+        climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
+                        RunOptions(out_dir=out, seed=4, progress=False))
+
+
+def test_the_cli_refuses_a_log_line_that_is_not_a_record_in_one_line(tmp_path):
+    out = tmp_path / "odd"
+    out.mkdir()
+    (out / "trials.jsonl").write_text("[]\n")
+    done = subprocess.run([sys.executable, "-m", "locomotor.cli", "run", "climb-learn-v1",
+                           "--out", str(out), "--no-progress"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr
+    assert f"{out / 'trials.jsonl'}: line 1 holds list" in lines[0]
+    assert sorted(p.name for p in out.iterdir()) == ["trials.jsonl"]  # nothing written
+
+
+@pytest.mark.slow
+def test_a_short_campaign_learns_a_climb_and_its_memory_then_climbs(tmp_path):
+    from locomotor.experiments import climb_test
+
+    # Seed 44: the first trial of its campaign climbs, re-tests and hold included, so a
+    # one-trial campaign has a climb to learn (about 1 first trial in 45 does).
+    learned = climb_learn.run(climb_learn.ClimbLearnConfig(trials=1),
+                              RunOptions(out_dir=tmp_path / "learn", seed=44, progress=False))
+    assert learned["climbs"] == 1 and learned["best_trial"] == 0
+    assert learned["memory"]["mse_last_epoch"] < 0.01 * learned["memory"]["mse_first_epoch"]
+    memory = str(tmp_path / "learn" / "memory")
+    tests = {name: climb_test.run(climb_test.ClimbTestConfig(memory=name, trials=1),
+                                  RunOptions(out_dir=tmp_path / f"test_{k}", seed=0,
+                                             progress=False))
+             for k, name in enumerate(("none", memory))}
+    # The same randomised trial: unadapted the walker does not climb; with the memory it
+    # learned, it climbs and stays on the step.
+    assert tests["none"]["climbs"] == 0
+    assert tests[memory]["climbs"] == 1

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import gzip
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -104,3 +107,106 @@ def test_climb_stairs_runs_with_a_memory_and_needs_one(memory, tmp_path):
     assert not (tmp_path / "none").exists()  # refused before anything was written
     with pytest.raises(ConfigError, match="heights"):
         climb_stairs.ClimbStairsConfig(heights=(1e-3, -1e-3))
+
+
+# --- Malformed memories: one clear line, before anything is written ---------------------------
+
+
+def _broken(memory, folder, change):
+    """A saved copy of ``memory`` whose memory.json is edited by ``change``."""
+    memory.save(folder)
+    meta = json.loads((folder / "memory.json").read_text())
+    change(meta)
+    (folder / "memory.json").write_text(json.dumps(meta))
+    return folder
+
+
+def _drop(key):
+    return lambda meta: meta.pop(key)
+
+
+def _set(key, value):
+    return lambda meta: meta.__setitem__(key, value)
+
+
+@pytest.mark.parametrize(("change", "says"), [
+    (_drop("seed"), "missing key 'seed', expected an integer"),
+    (_drop("examples"), "missing key 'examples'"),
+    (_set("seed", "zero"), "seed = 'zero', expected an integer"),
+    (_set("epochs", 2.5), "epochs = 2.5, expected an integer"),
+    (_set("examples", {"height": 1e-3}), "examples = {'height': 0.001}, expected a list"),
+    (_set("examples", [[0.9e-3]]), "examples[0] = [0.0009], expected an object"),
+    (_set("examples", [{"values": [0.0] * 10}]), "examples[0]: missing key 'height'"),
+    (_set("examples", [{"height": 9e-4, "values": ["a"] * 10}]), "expected 10 numbers"),
+    (_set("parameters", "front_coxa_bias"), "parameters = 'front_coxa_bias', expected the list"),
+    (_set("parameters", ["front_coxa_bias"]), "learned parameters ['front_coxa_bias']"),
+    (_set("input_per_mm", 10.0), "input_per_mm = 10.0, expected 50.0"),
+])
+def test_a_malformed_memory_json_is_named_with_its_key(memory, tmp_path, change, says):
+    folder = _broken(memory, tmp_path / "memory", change)
+    with pytest.raises(ValueError, match="memory.json") as error:
+        load_memory(folder)
+    assert says in str(error.value) and "\n" not in str(error.value)
+
+
+def test_a_memory_json_that_is_not_an_object_is_named(tmp_path):
+    folder = tmp_path / "memory"
+    folder.mkdir()
+    for text, says in (("[1, 2]", "holds list"), ("{not json", "expected a JSON object")):
+        (folder / "memory.json").write_text(text)
+        with pytest.raises(ValueError, match=says):
+            load_memory(folder)
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "locomotor.cli", "run", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize(("change", "key"), [(_drop("examples"), "'examples'"),
+                                             (_set("seed", [0]), "seed = [0]")])
+def test_the_cli_refuses_a_malformed_memory_in_one_line_before_writing(memory, tmp_path,
+                                                                       change, key):
+    folder = _broken(memory, tmp_path / "memory", change)
+    out = tmp_path / "out"
+    done = _cli("climb-test-v1", "--set", f"memory={folder}", "--out", str(out),
+                "--no-progress")
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr
+    assert str(folder / "memory.json") in lines[0] and key in lines[0]
+    assert not out.exists()  # refused before the run folder was made
+
+
+# --- The shipped memory ------------------------------------------------------------------------
+
+
+def test_the_shipped_memory_loads_by_name_with_its_campaign_log():
+    from locomotor.learn.memory import memory_folder
+
+    shipped = load_memory("builtin:0.9mm")
+    assert [e.height for e in shipped.examples] == [0.9e-3]
+    folder = memory_folder("builtin:0.9mm")
+    assert sum(f.stat().st_size for f in folder.iterdir()) < 200_000  # KB, not MB
+    # Its climb is the best climb of its campaign's log, and the memory recalls it.
+    with gzip.open(folder / "trials.jsonl.gz", "rt") as log_file:
+        log = [json.loads(line) for line in log_file]
+    campaign = json.loads((folder / "campaign.json").read_text())
+    assert [t["trial"] for t in log] == list(range(campaign["metrics"]["trials"]))
+    best = max((t for t in log if t["climbed"]), key=lambda t: t["cumulative_reward"])
+    assert best["trial"] == campaign["metrics"]["best_trial"]
+    values = tuple(v for phase in CLIMB_PARAMETERS for v in best["accepted"][str(int(phase))])
+    assert shipped.examples[0].values == values
+    np.testing.assert_allclose(_flat(shipped.values(0.9e-3)),
+                               _clipped(shipped.examples[0]), atol=0.05)
+    with pytest.raises(ValueError, match="builtin:0.9mm"):
+        load_memory("builtin:1.4mm")
+
+
+def test_the_shipped_memory_climbs_the_step(tmp_path):
+    # The first two randomised trials of seed 0 (the README's test climbs 5 of its 20,
+    # these two among them); unadapted, the walker climbs none of the 20.
+    metrics = climb_test.run(climb_test.ClimbTestConfig(memory="builtin:0.9mm", trials=2),
+                             RunOptions(out_dir=tmp_path / "shipped", seed=0, progress=False))
+    assert metrics["climbs"] == 2
+    assert metrics["furthest_phase_per_trial"] == [ClimbPhase.DONE] * 2

@@ -7,10 +7,13 @@ started again with the same ``--out`` folder, config and seed resumes from its l
 ``metrics.json`` (trials, climbs, the best climb and its parameters, rewards, times) and the
 plots ``reward_distribution.png`` (the paper's fig. 9b: per trial the range and mean of its
 events' rewards and its cumulative reward) and ``best_profiles.png`` (the best climb's
-parameter moves, fig. 10).
+parameter moves, fig. 10). The best climb is learned into the mushroom-body memory
+``memory/`` (:mod:`locomotor.learn.memory`), which ``climb-test-v1`` and
+``climb-stairs-v1`` climb with.
 
-Not built yet: the mushroom-body memory the best climb is learned into, and the tests that
-climb with it (``climb-test-v1``, ``climb-stairs-v1``).
+Every success is re-tested from a perturbed start (``retest_offset``, ``retest_phase``,
+``retest_joint_noise``) and a climb counts only if the walker then stays on the step,
+upright, for ``hold_cycles`` step cycles (:mod:`locomotor.learn.climb_trial`).
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from locomotor.experiments.checks import positive_fields
+from locomotor.experiments.checks import at_least, positive_fields
 from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
 from locomotor.experiments.hexapod_cpg import HexapodCpgStepConfig, prepare
 from locomotor.experiments.output import start_run
@@ -46,6 +49,14 @@ class ClimbApproach:
         com_margin: The centre of mass this far past an edge ends its phase 2, m.
         attempt_cycles: Step cycles each attempt has to reach its phase's event.
         transition_cycles: Step cycles a parameter move takes.
+        retest_offset: A success's re-test starts shifted along the walking direction by a
+            uniform draw within this, m.
+        retest_phase: ... and with the CPG's phase shifted by a uniform draw within this,
+            cycles.
+        retest_joint_noise: ... and Gaussian noise of this std on every joint angle, rad.
+        hold_cycles: After phase 3's event the walker must stay on the step, upright, for
+            this many step cycles for the climb to count.
+        max_tilt: Largest tilt from upright in that hold, deg.
     """
 
     step_distance: float = 11e-3
@@ -54,10 +65,18 @@ class ClimbApproach:
     com_margin: float = 1e-4
     attempt_cycles: float = 8.0
     transition_cycles: float = 0.5
+    retest_offset: float = 1e-4
+    retest_phase: float = 0.05
+    retest_joint_noise: float = 0.01
+    hold_cycles: float = 2.0
+    max_tilt: float = 45.0
 
     def __post_init__(self) -> None:
         positive_fields(self, ("step_distance", "approach_distance", "com_margin",
-                               "attempt_cycles", "transition_cycles"))
+                               "attempt_cycles", "transition_cycles", "hold_cycles",
+                               "max_tilt"))
+        for name in ("retest_offset", "retest_phase", "retest_joint_noise"):
+            at_least(name, getattr(self, name), 0.0)
         if not (math.isfinite(self.start_spread) and 0 <= self.start_spread
                 < self.step_distance - self.approach_distance):
             raise ConfigError(
@@ -70,7 +89,10 @@ class ClimbApproach:
         """The trial settings of this config for a walker of ``period_s``."""
         return TrialConfig(period_s=period_s, attempt_cycles=self.attempt_cycles,
                            transition_cycles=self.transition_cycles, max_events=max_events,
-                           retest=retest)
+                           retest=retest, retest_offset_m=self.retest_offset,
+                           retest_phase_cycles=self.retest_phase,
+                           retest_joint_noise_rad=self.retest_joint_noise,
+                           hold_cycles=self.hold_cycles, max_tilt_deg=self.max_tilt)
 
 
 @dataclass(frozen=True)
@@ -117,7 +139,7 @@ class ClimbLearnConfig(ClimbSetup):
         _count(self, "trials", "max_events", "memory_epochs")
         if self.extend_memory:
             try:
-                load_memory(Path(self.extend_memory))
+                load_memory(self.extend_memory)
             except ValueError as error:
                 raise ConfigError(f"extend_memory: {error}") from None
 
@@ -141,13 +163,18 @@ def _check_resume(out_dir: Path, config: ClimbLearnConfig, seed: int) -> None:
     Only ``trials`` may differ: trial ``i`` does not depend on how many there are, so a
     campaign can be extended by more trials.
     """
-    saved = out_dir / "config.json"
-    if (out_dir / "trials.jsonl").exists() and saved.exists():
+    saved, log = out_dir / "config.json", out_dir / "trials.jsonl"
+    if not log.exists():
+        return
+    try:
+        logged = len(read_log(log))  # a malformed log is bad input, refused before a write
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
+    if saved.exists():
         before = json.loads(saved.read_text())
         now = json.loads(json.dumps({"config": to_jsonable(config), "seed": seed}))
         before["config"].pop("trials", None)
         now["config"].pop("trials", None)
-        logged = len(read_log(out_dir / "trials.jsonl"))
         if logged > config.trials:
             raise ConfigError(f"trials = {config.trials!r}: the log in {str(out_dir)!r} holds "
                               f"{logged} trials already; expected trials >= {logged}")
@@ -164,7 +191,10 @@ def campaign_metrics(config: ClimbLearnConfig, trials: list[dict[str, Any]], bes
     events = [e for t in trials for e in t["events"]]
     per_phase = {str(int(p)): {"attempts": sum(e["phase"] == p for e in events),
                                "successes": sum(e["phase"] == p and e["success"]
-                                                for e in events)}
+                                                for e in events),
+                               "rejected_by_retest": sum(e["phase"] == p and
+                                                         e.get("rejected_by_retest", False)
+                                                         for e in events)}
                  for p in (ClimbPhase.FRONT_LEGS, ClimbPhase.BODY, ClimbPhase.HIND_LEGS)}
     best_record = trials[best] if best is not None else None
     return json_clean({
@@ -233,7 +263,7 @@ def write_plots(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: in
 def learn_memory(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: int | None,
                  seed: int) -> ClimbMemory | None:
     """Train a memory on the best climb (and the extended memory's climbs); None if none."""
-    examples = list(load_memory(Path(config.extend_memory)).examples) if config.extend_memory \
+    examples = list(load_memory(config.extend_memory).examples) if config.extend_memory \
         else []
     if best is not None:
         accepted = trials[best]["accepted"]

@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -44,7 +43,7 @@ class ClimbStairsConfig(ClimbApproach):
     """Config of ``climb-stairs-v1`` (the starts and attempts: :class:`ClimbApproach`).
 
     Attributes:
-        memory: Folder of a learned memory (required).
+        memory: Folder of a learned memory, or ``"builtin:0.9mm"`` (required).
         heights: Riser heights, first to last, m (the paper's 1.3, 1.1, 0.9 mm).
         tread: Distance from one edge to the next, m.
         trials: Randomised trials.
@@ -65,7 +64,7 @@ class ClimbStairsConfig(ClimbApproach):
         if not self.memory:
             return  # checked by run(): the default config has no memory yet
         try:
-            memory = load_memory(Path(self.memory))
+            memory = load_memory(self.memory)
             for height in self.heights:
                 memory.values(height)
         except ValueError as error:
@@ -79,7 +78,7 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
     if not config.memory:
         raise ConfigError("memory = '': expected the memory folder of a climb-learn-v1 run "
                           "(its memory/ subfolder), e.g. --set memory=runs/learn/memory")
-    memory = load_memory(Path(config.memory))
+    memory = load_memory(config.memory)
     walker_config = HexapodCpgConfig().resolved()
     spec = preset("fly")
     world = StairsWorld(heights=tuple(config.heights), distance=config.step_distance,

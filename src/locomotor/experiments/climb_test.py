@@ -1,10 +1,14 @@
 """Experiment ``climb-test-v1``: the fly climbs a step with a learned memory, or without one.
 
-``memory=DIR`` (the ``memory/`` folder of a ``climb-learn-v1`` run) proposes each phase's
-parameter values for the step's height and they replace the RFG: every phase gets one
-attempt with them (no search, no re-test). ``memory=none`` is the baseline: the walker
-keeps its walking parameters in every phase. Each of ``trials`` trials starts from a random
-position and a random CPG state (child ``i`` of ``numpy.random.SeedSequence(seed)``).
+``memory=DIR`` (the ``memory/`` folder of a ``climb-learn-v1`` run, or
+``builtin:0.9mm``, the memory shipped with the package) proposes each phase's parameter
+values for the step's height and they replace the RFG: every phase gets one attempt with
+them (no search, no re-test). A climb counts only if the walker then stays on the step,
+upright, for ``hold_cycles`` step cycles. ``memory=none`` is the baseline: the walker
+keeps its walking parameters in every phase. A memory that cannot be read (a malformed
+``memory.json``) is refused by the config's check, before anything is written. Each of
+``trials`` trials starts from a random position and a random CPG state (child ``i`` of
+``numpy.random.SeedSequence(seed)``).
 
 Outputs: ``config.json``, ``metrics.json`` (climbs out of trials, per trial how far it got,
 the values used), ``trials.jsonl``, ``trajectories.png`` (the centre of mass and the leg
@@ -18,7 +22,6 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -38,7 +41,8 @@ class ClimbTestConfig(ClimbSetup):
     """Config of ``climb-test-v1`` (the step and attempts: :class:`ClimbSetup`).
 
     Attributes:
-        memory: Folder of a learned memory, or ``"none"`` for the unadapted walker.
+        memory: Folder of a learned memory, ``"builtin:0.9mm"`` for the shipped one, or
+            ``"none"`` for the unadapted walker.
         trials: Randomised test trials.
     """
 
@@ -50,14 +54,14 @@ class ClimbTestConfig(ClimbSetup):
         _count(self, "trials")
         if self.memory != "none":
             try:
-                memory = load_memory(Path(self.memory))
+                memory = load_memory(self.memory)
                 memory.values(self.step_height)  # the height must be one it can take
             except ValueError as error:
                 raise ConfigError(f"memory: {error}") from None
 
     def load(self) -> ClimbMemory | None:
         """The memory, or None for the baseline."""
-        return None if self.memory == "none" else load_memory(Path(self.memory))
+        return None if self.memory == "none" else load_memory(self.memory)
 
 
 def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:

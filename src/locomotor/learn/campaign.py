@@ -59,7 +59,12 @@ def trial_record(index: int, start_offset: float, result: TrialResult) -> dict[s
 
 
 def read_log(path: Path) -> list[dict[str, Any]]:
-    """The complete trial records of a log, in order (missing file: none)."""
+    """The complete trial records of a log, in order (missing file: none).
+
+    Raises:
+        ValueError: Naming the file and line, on a line that is JSON but not a trial's
+            record (not an object, or another trial's number).
+    """
     if not path.exists():
         return []
     records = []
@@ -68,11 +73,18 @@ def read_log(path: Path) -> list[dict[str, Any]]:
             record = json.loads(line)
         except json.JSONDecodeError:
             break  # a line cut short by a kill: the trial reruns
+        if not isinstance(record, dict):
+            raise ValueError(f"{path}: line {number + 1} holds {type(record).__name__} "
+                             f"{_shorten(line)}, expected a JSON object (one trial's record)")
         if record.get("trial") != number:
             raise ValueError(f"{path}: line {number + 1} holds trial {record.get('trial')!r}, "
                              f"expected trial {number}")
         records.append(record)
     return records
+
+
+def _shorten(text: str, limit: int = 60) -> str:
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def best_climb(trials: list[dict[str, Any]]) -> int | None:

@@ -7,11 +7,22 @@ values drawn by the random function generator (or given by a memory), and the ph
 ``attempt_cycles`` step cycles to reach its success event. Each attempt's outcome is an
 *event*:
 
-* a success is re-tested: the body and the CPG are put back where the phase started and
-  the same parameter move is replayed; only a repeated success counts, and the phase's
+* a success is re-tested: the body and the CPG are put back where the phase started, but
+  *perturbed* (the paper re-places the robot at its start to test "the robustness of this
+  new set of parameters"): the body is shifted along the walking direction by up to
+  ``retest_offset_m``, the CPG's phase by up to ``retest_phase_cycles`` (both uniform), and
+  every joint angle gets Gaussian noise of std ``retest_joint_noise_rad``, all drawn from
+  the trial's generator. The same parameter move is then repeated; only a repeated success
+  counts (a failed re-test is a failed event, ``rejected_by_retest``), and the phase's
   reward is ``1 / (1 + E)``, ``E`` the energy index (the summed range of motion, rad, of
   the joints the phase's parameters drive during the attempt);
 * a failure puts the body back at the phase's start and the next attempt draws anew.
+
+Phase 3's event (both hind feet on top) is not yet a climb: its parameters move back to
+the walking values and the walker goes on for ``hold_cycles`` step cycles. If the body
+tilts more than ``max_tilt_deg`` from upright at any time in that hold, or any foot is off
+the step's top at its end (the fly fell back or slid off), the attempt fails. The energy
+index is that of the attempt up to the event.
 
 When a phase succeeds its parameters move back to the walking values and the next phase
 starts from where the body is. The trial ends when phase 3 succeeds (a climb) or after
@@ -28,15 +39,21 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from locomotor.control.cpg_walker import CpgWalker
-from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase, ClimbSensor
+from locomotor.control.cpg_walker import N_JOINTS, N_LEGS, CpgWalker
+from locomotor.learn.climbing import ALL_LEGS, CLIMB_PARAMETERS, ClimbPhase, ClimbSensor
 from locomotor.learn.rfg import RandomFunctionGenerator, apply_parameters, parameter_values
 from locomotor.sim.loop import ClosedLoop, check_stability
 
-__all__ = ["ClimbEvent", "ClimbTrial", "TrialConfig", "TrialResult"]
+__all__ = ["ClimbEvent", "ClimbTrial", "RetestStart", "TrialConfig", "TrialResult",
+           "draw_retest_start", "perturb_start"]
 
 Chooser = Callable[[ClimbPhase, RandomFunctionGenerator], np.ndarray]
 """Picks a phase's target values: the RFG's draw, or a memory's output."""
+
+
+def _real(value: object) -> bool:
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value))
 
 
 @dataclass(frozen=True)
@@ -49,7 +66,14 @@ class TrialConfig:
         transition_cycles: Step cycles a parameter move takes (the RFG's half cosine).
         approach_s: Longest approach before a trial gives up, s.
         max_events: Events after which a trial times out (the paper's 15).
-        retest: Re-test every success from the phase's start before accepting it.
+        retest: Re-test every success from a perturbed phase start before accepting it.
+        retest_offset_m: A re-test's start is shifted along the walking direction by a
+            uniform draw within this, m.
+        retest_phase_cycles: A re-test's CPG phase is shifted by a uniform draw within
+            this, cycles.
+        retest_joint_noise_rad: Std of the Gaussian noise on a re-test's joint angles, rad.
+        hold_cycles: Step cycles the walker must stay on the step after phase 3's event.
+        max_tilt_deg: Largest tilt from upright in that hold, deg.
     """
 
     period_s: float
@@ -58,12 +82,22 @@ class TrialConfig:
     approach_s: float = 3.0
     max_events: int = 15
     retest: bool = True
+    retest_offset_m: float = 1e-4
+    retest_phase_cycles: float = 0.05
+    retest_joint_noise_rad: float = 0.01
+    hold_cycles: float = 2.0
+    max_tilt_deg: float = 45.0
 
     def __post_init__(self) -> None:
-        for name in ("period_s", "attempt_cycles", "transition_cycles", "approach_s"):
+        for name in ("period_s", "attempt_cycles", "transition_cycles", "approach_s",
+                     "hold_cycles", "max_tilt_deg"):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            if not (_real(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}: expected a number > 0")
+        for name in ("retest_offset_m", "retest_phase_cycles", "retest_joint_noise_rad"):
+            value = getattr(self, name)
+            if not (_real(value) and value >= 0):
+                raise ValueError(f"{name} = {value!r}: expected a number >= 0")
         if not (isinstance(self.max_events, int) and self.max_events >= 1):
             raise ValueError(f"max_events = {self.max_events!r}: expected an integer >= 1")
 
@@ -80,6 +114,7 @@ class ClimbEvent:
         energy: Summed range of motion of the phase's joints during the attempt, rad.
         reward: ``1 / (1 + energy)`` for a success, 0 for a failure.
         com_past_edge: The centre of mass's distance past the step's edge at the end, m.
+        rejected_by_retest: The attempt succeeded but its perturbed re-test did not.
     """
 
     time: float
@@ -89,6 +124,7 @@ class ClimbEvent:
     energy: float
     reward: float
     com_past_edge: float
+    rejected_by_retest: bool = False
 
 
 @dataclass
@@ -135,6 +171,50 @@ class _Snapshot:
         mujoco.mj_forward(model, data)
 
 
+@dataclass(frozen=True)
+class RetestStart:
+    """How a re-test's start differed from the phase's start (drawn from the trial's RNG).
+
+    Attributes:
+        offset_m: Body shifted along the walking direction, m.
+        phase_cycles: CPG advanced (+) or delayed (-), cycles.
+        joint_noise: (18,) noise added to the joint angles, rad.
+    """
+
+    offset_m: float
+    phase_cycles: float
+    joint_noise: np.ndarray
+
+
+def draw_retest_start(config: TrialConfig, rng: np.random.Generator) -> RetestStart:
+    """A re-test's perturbation: uniform offset and phase, Gaussian joint noise.
+
+    All three are drawn every time (a zero magnitude draws zeros), so the RNG's stream, and
+    with it the rest of the trial, does not depend on which perturbations are switched on.
+    """
+    offset = float(rng.uniform(-config.retest_offset_m, config.retest_offset_m))
+    phase = float(rng.uniform(-config.retest_phase_cycles, config.retest_phase_cycles))
+    noise = rng.normal(0.0, 1.0, N_LEGS * N_JOINTS) * config.retest_joint_noise_rad
+    return RetestStart(offset, phase, noise)
+
+
+def perturb_start(loop: ClosedLoop, walker: CpgWalker, start: RetestStart) -> None:
+    """Apply a re-test's perturbation to the restored body and CPG.
+
+    The CPG's phase shift rotates every cell's state by the same angle: the motor commands
+    read each cell's phase as ``atan2(x2, x1)``, so every command shifts by exactly
+    ``phase_cycles`` and the gait's phase pattern is kept.
+    """
+    data = loop.data
+    data.qpos[loop.index.root_qpos] += start.offset_m / loop.units.length
+    data.qpos[loop.index.joint_qpos] += start.joint_noise
+    angle = 2.0 * math.pi * start.phase_cycles
+    c, s = math.cos(angle), math.sin(angle)
+    x1, x2 = walker.state[:, 0].copy(), walker.state[:, 1].copy()
+    walker.state[:, 0], walker.state[:, 1] = c * x1 - s * x2, s * x1 + c * x2
+    mujoco.mj_forward(loop.model, data)
+
+
 class ClimbTrial:
     """Runs trials of one walker facing one step (the loop's controller must be a CpgWalker)."""
 
@@ -144,12 +224,11 @@ class ClimbTrial:
         self.loop, self.sensor, self.config = loop, sensor, config
         self.walker: CpgWalker = loop.controller
         # Joints each phase drives: the energy index sums their range of motion.
-        index = loop.index
         self._joints = {
             phase: sorted({3 * leg + p._joint for p in params for leg in p._legs})
             for phase, params in CLIMB_PARAMETERS.items()
         }
-        self._qpos = index.joint_qpos
+        self._qpos = loop.index.joint_qpos
 
     def run(self, rng: np.random.Generator, choose: Chooser | None = None,
             start_offset: float = 0.0,
@@ -158,7 +237,8 @@ class ClimbTrial:
         """One trial from a reset drawn from ``rng``.
 
         Args:
-            rng: The trial's generator (the CPG's initial state, then the RFG's draws).
+            rng: The trial's generator (the CPG's initial state, then the RFG's draws and
+                the re-tests' perturbations).
             choose: Picks each attempt's target values; default the RFG's random draw.
             start_offset: Start position along the walking direction, m (+ nearer the step).
             on_step: Called after every control step with the data and the phase (e.g. to
@@ -169,108 +249,15 @@ class ClimbTrial:
         Returns:
             The trial's events and outcome.
         """
-        loop, walker, cfg = self.loop, self.walker, self.config
-        model, data = loop.model, loop.data
+        loop = self.loop
         if reset:
             loop.reset(rng)
-            data.qpos[loop.index.root_qpos] += start_offset / loop.units.length
-            mujoco.mj_forward(model, data)
-        choose = choose or (lambda phase, rfg: rfg.draw(data.time, rfg.start))
-        result = TrialResult()
-        phase = ClimbPhase.APPROACH
-        window = cfg.attempt_cycles * cfg.period_s
-        transition = cfg.transition_cycles * cfg.period_s
-        nominal_bias, nominal_gain = walker.params.bias, walker.params.gain
-        rfg: RandomFunctionGenerator | None = None
-        returning: RandomFunctionGenerator | None = None
-        snapshot: _Snapshot | None = None
-        attempt_start, retesting = 0.0, False
-        low = high = np.zeros(0)
+            loop.data.qpos[loop.index.root_qpos] += start_offset / loop.units.length
+            mujoco.mj_forward(loop.model, loop.data)
+        return _TrialRun(self, rng, choose, on_step).run()
 
-        def start_attempt(replay: np.ndarray | None) -> np.ndarray:
-            nonlocal attempt_start, low, high
-            assert rfg is not None
-            current = parameter_values(rfg.parameters, walker.bias, walker.gain)
-            if replay is None:
-                rfg.start = current
-                target = choose(phase, rfg)
-            else:
-                target = replay
-            rfg.move(data.time, current, target)
-            attempt_start = data.time
-            angles = data.qpos[self._qpos[self._joints[phase]]]
-            low, high = angles.copy(), angles.copy()
-            return target
-
-        total = 0
-        approach_limit = data.time + cfg.approach_s
-        target = np.zeros(0)
-        while True:
-            unstable = self._control_step()
-            total += 1
-            if unstable is not None:
-                result.unstable = str(unstable)
-                break
-            t = data.time
-            if on_step is not None:
-                on_step(data, phase)
-            if returning is not None:
-                apply_parameters(returning.parameters, returning.value(t), walker.bias,
-                                 walker.gain)
-            if phase == ClimbPhase.APPROACH:
-                phase = self.sensor.phase(data, phase)
-                if phase == ClimbPhase.FRONT_LEGS:
-                    rfg = RandomFunctionGenerator(CLIMB_PARAMETERS[phase], transition, rng)
-                    snapshot = _Snapshot(data, walker)
-                    target = start_attempt(None)
-                elif t > approach_limit:
-                    break
-                continue
-            assert rfg is not None and snapshot is not None
-            apply_parameters(rfg.parameters, rfg.value(t), walker.bias, walker.gain)
-            angles = data.qpos[self._qpos[self._joints[phase]]]
-            np.minimum(low, angles, out=low)
-            np.maximum(high, angles, out=high)
-            reached = self.sensor.phase(data, phase) != phase
-            if not reached and t - attempt_start < window:
-                continue
-            energy = float(np.sum(high - low))
-            if reached and cfg.retest and not retesting:
-                snapshot.restore(model, data, walker)
-                retesting = True
-                start_attempt(target)
-                continue
-            retesting = False
-            reward = 1.0 / (1.0 + energy) if reached else 0.0
-            result.events.append(ClimbEvent(
-                float(t), int(phase), bool(reached), tuple(float(v) for v in target), energy,
-                reward, self.sensor.com_x(data) - self.sensor.edge.x))
-            if reached:
-                result.accepted[int(phase)] = tuple(float(v) for v in target)
-                result.cumulative_reward += reward
-                # This phase's parameters go back to walking; the next phase starts here.
-                returning = RandomFunctionGenerator(rfg.parameters, transition, rng)
-                returning.move(t, parameter_values(rfg.parameters, walker.bias, walker.gain),
-                               parameter_values(rfg.parameters, nominal_bias, nominal_gain))
-                phase = ClimbPhase(phase + 1)
-                if phase == ClimbPhase.DONE:
-                    result.climbed = True
-                    break
-                rfg = RandomFunctionGenerator(CLIMB_PARAMETERS[phase], transition, rng)
-                snapshot = _Snapshot(data, walker)
-                target = start_attempt(None)
-            else:
-                snapshot.restore(model, data, walker)
-                target = start_attempt(None)
-            if len(result.events) >= cfg.max_events:
-                break
-        result.reached = int(phase)
-        if not result.climbed:  # a time-out: the phases' parameters are not globally suitable
-            result.cumulative_reward = 0.0
-        result.sim_seconds = total * loop.rates.control_dt
-        return result
-
-    def _control_step(self):
+    def control_step(self) -> str | None:
+        """One control step of the walker; the instability it ran into, or None."""
         loop = self.loop
         data = loop.data
         obs = loop.reader.read(data)
@@ -278,6 +265,176 @@ class ClimbTrial:
         start = data.time
         mujoco.mj_step(loop.model, data, loop.rates.substeps)
         if data.warning.number.any():
-            return check_stability(data, start, loop.index.root_qvel, loop.units.length,
-                                   loop.max_speed)
+            unstable = check_stability(data, start, loop.index.root_qvel, loop.units.length,
+                                       loop.max_speed)
+            return None if unstable is None else str(unstable)
         return None
+
+
+class _TrialRun:
+    """The state of one trial while it runs: the phase, the attempt, the hold, the re-test."""
+
+    def __init__(self, trial: ClimbTrial, rng: np.random.Generator, choose: Chooser | None,
+                 on_step: Callable[[mujoco.MjData, ClimbPhase], None] | None) -> None:
+        self.trial, self.rng, self.on_step = trial, rng, on_step
+        self.data = trial.loop.data
+        self.walker = trial.walker
+        cfg = trial.config
+        self.choose = choose or (lambda phase, rfg: rfg.draw(self.data.time, rfg.start))
+        self.window = cfg.attempt_cycles * cfg.period_s
+        self.transition = cfg.transition_cycles * cfg.period_s
+        self.hold = cfg.hold_cycles * cfg.period_s
+        self.result = TrialResult()
+        self.phase = ClimbPhase.APPROACH
+        self.rfg: RandomFunctionGenerator | None = None
+        self.returning: RandomFunctionGenerator | None = None  # the last phase's way back
+        self.settling: RandomFunctionGenerator | None = None  # phase 3's way back, in a hold
+        self.snapshot: _Snapshot | None = None
+        self.target = np.zeros(0)
+        self.attempt_start = 0.0
+        self.hold_end: float | None = None  # set while phase 3's climb is being held
+        self.energy = 0.0
+        self.retesting = False
+        self.low = self.high = np.zeros(0)
+
+    def run(self) -> TrialResult:
+        trial, data, result = self.trial, self.data, self.result
+        total = 0
+        approach_limit = data.time + trial.config.approach_s
+        while True:
+            unstable = trial.control_step()
+            total += 1
+            if unstable is not None:
+                result.unstable = unstable
+                break
+            if self.on_step is not None:
+                self.on_step(data, self.phase)
+            for move in (self.returning, self.settling):
+                if move is not None:
+                    apply_parameters(move.parameters, move.value(data.time), self.walker.bias,
+                                     self.walker.gain)
+            if self.phase == ClimbPhase.APPROACH:
+                if not self._approach(approach_limit):
+                    break
+                continue
+            outcome = self._hold_outcome() if self.hold_end is not None else \
+                self._attempt_outcome()
+            if outcome is None:
+                continue
+            if self._finish_attempt(outcome):
+                break
+        result.reached = int(self.phase)
+        if not result.climbed:  # a time-out: the phases' parameters are not globally suitable
+            result.cumulative_reward = 0.0
+        result.sim_seconds = total * trial.loop.rates.control_dt
+        return result
+
+    def _approach(self, limit: float) -> bool:
+        """Watch the approach; False once it has taken too long."""
+        self.phase = self.trial.sensor.phase(self.data, self.phase)
+        if self.phase == ClimbPhase.FRONT_LEGS:
+            self._start_phase()
+            return True
+        return self.data.time <= limit
+
+    def _start_phase(self) -> None:
+        self.rfg = RandomFunctionGenerator(CLIMB_PARAMETERS[self.phase], self.transition,
+                                           self.rng)
+        self.snapshot = _Snapshot(self.data, self.walker)
+        self.target = self._start_attempt(None)
+
+    def _start_attempt(self, replay: np.ndarray | None) -> np.ndarray:
+        rfg, data = self.rfg, self.data
+        assert rfg is not None
+        current = parameter_values(rfg.parameters, self.walker.bias, self.walker.gain)
+        if replay is None:
+            rfg.start = current
+            target = self.choose(self.phase, rfg)
+        else:
+            target = replay
+        rfg.move(data.time, current, target)
+        self.attempt_start = data.time
+        angles = data.qpos[self.trial._qpos[self.trial._joints[self.phase]]]
+        self.low, self.high = angles.copy(), angles.copy()
+        return target
+
+    def _attempt_outcome(self) -> bool | None:
+        """During an attempt: True at the phase's event, False at the window's end, else None.
+
+        Phase 3's event starts the hold instead: its outcome comes from the hold.
+        """
+        rfg, data, walker = self.rfg, self.data, self.walker
+        assert rfg is not None
+        apply_parameters(rfg.parameters, rfg.value(data.time), walker.bias, walker.gain)
+        angles = data.qpos[self.trial._qpos[self.trial._joints[self.phase]]]
+        np.minimum(self.low, angles, out=self.low)
+        np.maximum(self.high, angles, out=self.high)
+        reached = self.trial.sensor.phase(data, self.phase) != self.phase
+        if not reached and data.time - self.attempt_start < self.window:
+            return None
+        self.energy = float(np.sum(self.high - self.low))
+        if reached and self.phase == ClimbPhase.HIND_LEGS:
+            self._start_hold()
+            return None
+        return reached
+
+    def _start_hold(self) -> None:
+        """Phase 3's parameters go back to walking and the climb must hold for a while."""
+        rfg = self.rfg
+        assert rfg is not None
+        walker = self.walker
+        self.settling = RandomFunctionGenerator(rfg.parameters, self.transition, self.rng)
+        self.settling.move(self.data.time,
+                           parameter_values(rfg.parameters, walker.bias, walker.gain),
+                           parameter_values(rfg.parameters, walker.params.bias,
+                                            walker.params.gain))
+        self.hold_end = self.data.time + self.hold
+
+    def _hold_outcome(self) -> bool | None:
+        """During the hold: False once the body tips over, at its end whether all feet are up."""
+        sensor, data = self.trial.sensor, self.data
+        assert self.hold_end is not None
+        if sensor.tilt_deg(data) > self.trial.config.max_tilt_deg:
+            return False
+        if data.time < self.hold_end:
+            return None
+        return sensor.on_step(data, ALL_LEGS)
+
+    def _finish_attempt(self, reached: bool) -> bool:
+        """Re-test a success, log the event, move on; True when the trial is over."""
+        trial, data, result = self.trial, self.data, self.result
+        snapshot, rfg = self.snapshot, self.rfg
+        assert snapshot is not None and rfg is not None
+        self.hold_end, self.settling = None, None
+        if reached and trial.config.retest and not self.retesting:
+            snapshot.restore(trial.loop.model, data, self.walker)
+            perturb_start(trial.loop, self.walker, draw_retest_start(trial.config, self.rng))
+            self.retesting = True
+            self._start_attempt(self.target)
+            return False
+        rejected = self.retesting and not reached
+        self.retesting = False
+        reward = 1.0 / (1.0 + self.energy) if reached else 0.0
+        values = tuple(float(v) for v in self.target)
+        result.events.append(ClimbEvent(
+            float(data.time), int(self.phase), bool(reached), values, self.energy, reward,
+            trial.sensor.com_x(data) - trial.sensor.edge.x, rejected))
+        if reached:
+            result.accepted[int(self.phase)] = values
+            result.cumulative_reward += reward
+            # This phase's parameters go back to walking; the next phase starts here.
+            self.returning = RandomFunctionGenerator(rfg.parameters, self.transition, self.rng)
+            self.returning.move(data.time,
+                                parameter_values(rfg.parameters, self.walker.bias,
+                                                 self.walker.gain),
+                                parameter_values(rfg.parameters, self.walker.params.bias,
+                                                 self.walker.params.gain))
+            self.phase = ClimbPhase(self.phase + 1)
+            if self.phase == ClimbPhase.DONE:
+                result.climbed = True
+                return True
+            self._start_phase()
+        else:
+            snapshot.restore(trial.loop.model, data, self.walker)
+            self.target = self._start_attempt(None)
+        return len(result.events) >= trial.config.max_events

@@ -29,9 +29,10 @@ from locomotor.bodies.mjcf import Units
 from locomotor.learn.rfg import MotorParameter
 from locomotor.sim.index import LeggedIndex
 
-__all__ = ["CLIMB_PARAMETERS", "ClimbPhase", "ClimbSensor", "StepEdge"]
+__all__ = ["ALL_LEGS", "CLIMB_PARAMETERS", "ClimbPhase", "ClimbSensor", "StepEdge"]
 
 FRONT, MIDDLE, HIND = ("L1", "R1"), ("L2", "R2"), ("L3", "R3")
+ALL_LEGS = (*FRONT, *MIDDLE, *HIND)
 
 
 class ClimbPhase(IntEnum):
@@ -131,6 +132,11 @@ class ClimbSensor:
     def com_x(self, data: mujoco.MjData) -> float:
         """Centre of mass of the whole body along the walking direction, m."""
         return float(data.subtree_com[self._root, 0] * self._length)
+
+    def tilt_deg(self, data: mujoco.MjData) -> float:
+        """Angle between the body's up axis and the vertical, deg (0 upright, 180 on its back)."""
+        cos_tilt = float(data.xmat[self._root, 8])  # z component of the body's z axis
+        return math.degrees(math.acos(min(1.0, max(-1.0, cos_tilt))))
 
     def front_distance(self, data: mujoco.MjData) -> float:
         """Distance from the foremost front foot to the edge, m (negative once past it)."""

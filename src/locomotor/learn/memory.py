@@ -13,8 +13,10 @@ for a height; with them a climb replaces the RFG (the selector of the paper's fi
 height between two trained ones gets values between theirs (interpolation, fig. 10).
 
 A memory is saved as a folder: ``memory.json`` (the reservoir's config and seed, the input
-scale, the training examples and epochs) and ``readout.npz``; loading rebuilds the same
-reservoir from its seed and checks the maps fit it.
+scale, the training examples and epochs) and ``readout.npz``; loading checks every key of
+``memory.json``, rebuilds the same reservoir from its seed and checks the maps fit it. The
+package ships one trained memory, ``builtin:0.9mm`` (:data:`BUILTIN_MEMORIES`): the best
+climb of the ``climb-learn-v1`` campaign on the 0.9 mm step, with that campaign's log.
 """
 
 from __future__ import annotations
@@ -22,7 +24,10 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
+from types import UnionType
+from typing import Any
 
 import numpy as np
 
@@ -30,7 +35,8 @@ from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase
 from locomotor.neural.readout import ReadoutMaps, load_readout, random_readout
 from locomotor.neural.reservoir import Reservoir, ReservoirConfig, build_reservoir
 
-__all__ = ["ClimbMemory", "PARAMETER_NAMES", "load_memory", "train_memory"]
+__all__ = ["BUILTIN_MEMORIES", "ClimbMemory", "PARAMETER_NAMES", "load_memory", "memory_folder",
+           "read_memory_meta", "train_memory"]
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(
     p.name for phase in CLIMB_PARAMETERS.values() for p in phase
@@ -175,26 +181,113 @@ def train_memory(examples: list[ClimbExample], seed: int, epochs: int = 400) -> 
     return ClimbMemory(reservoir, readout, seed, tuple(examples), epochs, mse)
 
 
-def load_memory(folder: Path) -> ClimbMemory:
-    """Read a memory saved by :meth:`ClimbMemory.save`.
+BUILTIN_PREFIX = "builtin:"
+BUILTIN_MEMORIES: dict[str, str] = {"0.9mm": "climb_memory_0p9mm"}
+"""Memories shipped with the package (``memory=builtin:NAME``): name -> folder in data/."""
+
+
+def memory_folder(memory: str | Path) -> Path:
+    """The folder of a memory: a path, or ``builtin:NAME`` for one shipped with the package.
 
     Raises:
-        ValueError: On a folder without a memory, or maps for another reservoir or
+        ValueError: On an unknown built-in name.
+    """
+    text = str(memory)
+    if not text.startswith(BUILTIN_PREFIX):
+        return Path(memory)
+    name = text[len(BUILTIN_PREFIX):]
+    if name not in BUILTIN_MEMORIES:
+        raise ValueError(f"memory = {text!r}: expected a folder or one of "
+                         f"{[BUILTIN_PREFIX + n for n in BUILTIN_MEMORIES]}")
+    return Path(str(resources.files("locomotor") / "data" / BUILTIN_MEMORIES[name]))
+
+
+def _field(meta: dict[str, Any], key: str, kind: type | UnionType, expected: str,
+           where: str) -> Any:
+    """``meta[key]`` if it is of ``kind`` (bools are no numbers), else a ValueError."""
+    if key not in meta:
+        raise ValueError(f"{where}: missing key {key!r}, expected {expected}")
+    value = meta[key]
+    if isinstance(value, bool) or not isinstance(value, kind):
+        raise ValueError(f"{where}: {key} = {value!r}, expected {expected}")
+    return value
+
+
+def _examples(meta: dict[str, Any], where: str) -> tuple[ClimbExample, ...]:
+    """The learned climbs of ``memory.json``, each checked."""
+    entries = _field(meta, "examples", list, "a list of {height, values} objects", where)
+    examples = []
+    for k, entry in enumerate(entries):
+        at = f"{where}: examples[{k}]"
+        if not isinstance(entry, dict):
+            raise ValueError(f"{at} = {entry!r}, expected an object {{height, values}}")
+        height = _field(entry, "height", int | float, "a step height in m", at)
+        values = _field(entry, "values", list, f"a list of {len(PARAMETER_NAMES)} numbers",
+                        at)
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
+            raise ValueError(f"{at}: values = {values!r}, expected "
+                             f"{len(PARAMETER_NAMES)} numbers")
+        try:
+            examples.append(ClimbExample(float(height), tuple(float(v) for v in values)))
+        except ValueError as error:
+            raise ValueError(f"{at}: {error}") from None
+    if not examples:
+        raise ValueError(f"{where}: examples = [], expected at least one learned climb")
+    return tuple(examples)
+
+
+def read_memory_meta(path: Path) -> dict[str, Any]:
+    """``memory.json`` read and checked: every key there with the type it needs.
+
+    Raises:
+        ValueError: Naming the file, the key and what was expected, on an unreadable file,
+            a missing key, a wrong type, or a memory of another input scale or parameter set.
+    """
+    where = str(path)
+    try:
+        meta = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{where}: expected a JSON object written by climb-learn-v1 "
+                         f"({error})") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"{where}: holds {type(meta).__name__} {meta!r}, expected a JSON "
+                         f"object written by climb-learn-v1")
+    for key, minimum in (("seed", 0), ("epochs", 1)):
+        if _field(meta, key, int, f"an integer >= {minimum}", where) < minimum:
+            raise ValueError(f"{where}: {key} = {meta[key]!r}, expected an integer >= {minimum}")
+    for key in ("mse_first_epoch", "mse_last_epoch"):
+        _field(meta, key, int | float, "a number", where)
+    names = _field(meta, "parameters", list, f"the list {list(PARAMETER_NAMES)}", where)
+    if tuple(names) != PARAMETER_NAMES:
+        raise ValueError(f"{where}: learned parameters {names}, expected "
+                         f"{list(PARAMETER_NAMES)}")
+    for key, value in (("input_per_mm", INPUT_PER_MM), ("input_at_zero", INPUT_AT_ZERO),
+                       ("window_steps", WINDOW_STEPS)):
+        if _field(meta, key, int | float, f"{value!r}", where) != value:
+            raise ValueError(f"{where}: {key} = {meta[key]!r}, expected {value!r} (this "
+                             f"version's memory input)")
+    meta["examples"] = _examples(meta, where)
+    return meta
+
+
+def load_memory(folder: str | Path) -> ClimbMemory:
+    """Read a memory saved by :meth:`ClimbMemory.save` (a folder, or ``builtin:NAME``).
+
+    Raises:
+        ValueError: On a folder without a memory, a malformed ``memory.json`` (the message
+            names the file, the key and what was expected), or maps for another reservoir or
             parameter set.
     """
-    folder = Path(folder)
+    folder = memory_folder(folder)
     meta_path = folder / "memory.json"
     if not meta_path.exists():
         raise ValueError(f"memory = {str(folder)!r}: expected a folder with memory.json "
                          f"(written by climb-learn-v1)")
-    meta = json.loads(meta_path.read_text())
-    if tuple(meta["parameters"]) != PARAMETER_NAMES:
-        raise ValueError(f"memory = {str(folder)!r}: learned parameters {meta['parameters']}, "
-                         f"expected {list(PARAMETER_NAMES)}")
-    reservoir, _ = _reservoir(int(meta["seed"]))
+    meta = read_memory_meta(meta_path)
+    reservoir, _ = _reservoir(meta["seed"])
     readout = load_readout(folder / "readout.npz", reservoir_shape=reservoir.shape)
-    examples = tuple(ClimbExample(float(e["height"]), tuple(e["values"]))
-                     for e in meta["examples"])
-    mse = np.array([meta["mse_first_epoch"], meta["mse_last_epoch"]])
-    return ClimbMemory(reservoir, readout, int(meta["seed"]), examples, int(meta["epochs"]),
-                       mse)
+    if tuple(readout.names) != PARAMETER_NAMES:
+        raise ValueError(f"{folder / 'readout.npz'}: maps {list(readout.names)}, expected "
+                         f"{list(PARAMETER_NAMES)}")
+    mse = np.array([meta["mse_first_epoch"], meta["mse_last_epoch"]], dtype=float)
+    return ClimbMemory(reservoir, readout, meta["seed"], meta["examples"], meta["epochs"], mse)
