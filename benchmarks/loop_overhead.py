@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 
 from locomotor.experiments import sns_walk, walknet
+from locomotor.experiments.config import ConfigError
 from locomotor.experiments.hexapod_cpg import HexapodCpgConfig, prepare
 
 
@@ -88,23 +89,44 @@ def measure(prepared, labels: dict, duration: float, repeats: int) -> dict:
     }
 
 
+def configs(duration: float) -> tuple:
+    """The configs of the three cases for ``--duration`` (CPG, Walknet, SNS walker).
+
+    The walks are timed, not measured, so the metrics' warm-up is 0: a short duration is
+    not refused for leaving nothing to measure, and the timing does not depend on it.
+    Drosophibot's 10 ms control step spans 10 physics steps, like the fly's 1 ms: its walk
+    is 10 times longer for as many steps.
+    """
+    return (HexapodCpgConfig(duration=duration, warmup_s=0.0).resolved(),
+            walknet.WalknetConfig(duration=duration, warmup_s=0.0),
+            sns_walk.SnsWalkConfig(duration=10 * duration, warmup_s=0.0))
+
+
+def measure_all(duration: float, repeats: int) -> list[dict]:
+    """Every case, timed as :func:`measure` does."""
+    cpg, walker, sns = configs(duration)
+    return [
+        measure(prepare(cpg), {"controller": "cpg_walker", "body": "fly", "gait": "tripod",
+                               "goal_ratio": 1.25}, duration, repeats),
+        measure(walknet.prepare(walker), {"controller": "walknet", "body": "fly",
+                                          "goal_ratio": 1.5}, duration, repeats),
+        measure(sns_walk.prepare(sns), {"controller": "sns_walker", "body": "drosophibot",
+                                        "goal_ratio": 1.5}, 10 * duration, repeats),
+    ]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=2.0, help="simulated seconds per run")
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
-    cpg = HexapodCpgConfig(duration=args.duration)
-    cases = [
-        measure(prepare(cpg), {"controller": "cpg_walker", "body": "fly", "gait": "tripod",
-                               "goal_ratio": 1.25}, args.duration, args.repeats),
-        measure(walknet.prepare(walknet.WalknetConfig(duration=args.duration)),
-                {"controller": "walknet", "body": "fly", "goal_ratio": 1.5},
-                args.duration, args.repeats),
-        # Drosophibot's 10 ms control step spans 10 physics steps, like the fly's 1 ms.
-        measure(sns_walk.prepare(sns_walk.SnsWalkConfig(duration=10 * args.duration, warmup_s=0.0)),
-                {"controller": "sns_walker", "body": "drosophibot", "goal_ratio": 1.5},
-                10 * args.duration, args.repeats),
-    ]
+    if not args.duration >= 0.2:
+        parser.error(f"--duration {args.duration!r}: expected at least 0.2 simulated seconds "
+                     "(the warm-up run that compiles the kernels)")
+    try:
+        cases = measure_all(args.duration, args.repeats)
+    except ConfigError as error:
+        parser.error(f"--duration {args.duration!r}: {error}")
     for case in cases:
         case["goal_met"] = case["ratio_closed_loop_to_bare"] <= case["goal_ratio"]
     print(json.dumps({

@@ -35,6 +35,7 @@ def test_run_writes_metrics_config_series_and_plots(tmp_path, capsys):
                 "rms_pitch_deg"):
         assert key in metrics
     assert metrics["sim_seconds"] == pytest.approx(1.5)
+    assert metrics["interrupted"] is False
     assert set(metrics["duty_factor"]) == {"L1", "L2", "L3", "R1", "R2", "R3"}
     config = json.loads((out / "config.json").read_text())
     # The resolved config: body defaults filled in, overrides applied.
@@ -359,3 +360,143 @@ def test_overwrite_removes_a_runs_subfolders_only_when_they_hold_only_its_files(
     # A folder that holds no run is left as it is, with or without --overwrite.
     (out / "notes.txt").write_text("mine")
     assert check_out_dir(out, True, run_outputs()) == []
+
+
+# --------------------------------------------------------------------------------------------
+# Ctrl-C, progress off a terminal, and input that would run something other than asked for.
+# --------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("experiment_id", ["hexapod-cpg-v1", "sns-walk-v1"])
+def test_ctrl_c_exits_130_in_one_line_and_keeps_what_was_recorded(tmp_path, experiment_id):
+    import signal
+    import subprocess
+    import sys
+
+    start = "import sys; from locomotor.cli import main; sys.exit(main(sys.argv[1:]))"
+    process = subprocess.Popen(
+        [sys.executable, "-c", start, "run", experiment_id, "--out", "run", "--set",
+         "duration=600", "--set", "warmup_s=0"],
+        cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+    try:
+        progress = process.stderr.readline()  # the first progress line: it is simulating
+        process.send_signal(signal.SIGINT)
+        rest = process.stderr.read()
+        code = process.wait(timeout=120)
+    finally:
+        process.kill()
+    assert progress.startswith(f"{experiment_id}: ") and "/ 600.0 s simulated" in progress
+    assert code == 130, rest
+    assert "Traceback" not in rest
+    lines = rest.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"locomotor: {experiment_id} interrupted at t")
+    assert "what was recorded until then is in run" in lines[0]
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["interrupted"] is True and metrics["unstable"] is None
+    assert 0 < metrics["sim_seconds"] < 600
+    with np.load(tmp_path / "run" / "timeseries.npz") as series:
+        assert series["time"][-1] == pytest.approx(metrics["sim_seconds"])
+    # Measured over what was recorded: the walk went forward.
+    assert metrics["speed_m_per_s"] > 0
+
+
+class FakeClock:
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        return self.now
+
+
+def test_progress_off_a_terminal_is_a_line_every_few_seconds(monkeypatch, capsys):
+    from locomotor.experiments import output
+
+    clock = FakeClock()
+    monkeypatch.setattr(output.time, "monotonic", clock)
+    with output.ProgressBar(10_000, step_s=1e-3, label="hexapod-cpg-v1") as bar:
+        for _ in range(100):  # 100 updates of 100 steps, 0.25 s of wall time each
+            clock.now += 0.25
+            bar.update(100)
+    lines = capsys.readouterr().err.splitlines()
+    # Quiet for the first 2 s, then a line every 5 s (at most 10 s apart), and the end.
+    assert output.ProgressBar.LINE_EVERY_S <= 10
+    assert lines == [f"hexapod-cpg-v1: {done:.1f} / 10.0 s simulated ({10 * done:.0f}%)"
+                     for done in (0.8, 2.8, 4.8, 6.8, 8.8, 10.0)]
+
+
+def test_progress_without_seconds_counts_units_and_a_short_run_is_quiet(monkeypatch, capsys):
+    from locomotor.experiments import output
+
+    clock = FakeClock()
+    monkeypatch.setattr(output.time, "monotonic", clock)
+    with output.ProgressBar(40, unit="trial") as bar:
+        clock.now += 3.0
+        bar.update(10)
+    assert capsys.readouterr().err.splitlines() == ["10 / 40 trials (25%)"]
+    with output.ProgressBar(40, unit="trial") as bar:
+        clock.now += 1.0
+        bar.update(40)
+    assert capsys.readouterr().err == ""
+
+
+def test_progress_on_a_terminal_is_a_bar(monkeypatch):
+    from locomotor.experiments import output
+
+    monkeypatch.setattr(output.sys.stderr, "isatty", lambda: True)
+    with output.ProgressBar(100) as bar:
+        assert bar._bar is not None and not bar._lines
+    with output.ProgressBar(100, enabled=False) as bar:
+        assert bar._bar is None and not bar._lines
+
+
+def test_an_empty_out_is_refused_not_taken_for_the_current_folder(tmp_path):
+    code, _, stderr = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--out", "", *QUICK)
+    assert code == 2
+    assert "--out" in error_line(stderr) and "expected a folder path" in stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("experiment_id, minimum", [("hexapod-cpg-v1", "0.002"),
+                                                    ("sns-walk-v1", "0.02")])
+def test_a_duration_shorter_than_a_recording_interval_is_refused(tmp_path, experiment_id,
+                                                                 minimum):
+    code, _, stderr = locomotor(tmp_path, "run", experiment_id, "--out", "run", "--set",
+                                "duration=1e-9", "--set", "warmup_s=0", "--no-progress")
+    assert code == 2
+    line = error_line(stderr)
+    assert "duration = 1e-09" in line and f">= {minimum}" in line and "record_dt" in line
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_recording_too_large_for_the_memory_is_refused_up_front(tmp_path):
+    code, _, stderr = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--out", "run", "--set",
+                                "duration=1e6", "--no-progress")
+    assert code == 2
+    line = error_line(stderr)
+    assert "duration = 1000000.0" in line and "would need 346 GiB" in line
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("setting", ["coupling=1e12", "period_s=1e-6"])
+def test_a_cpg_that_cannot_be_integrated_is_refused_by_name_before_anything_is_written(
+        tmp_path, setting):
+    code, _, stderr = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--out", "run", "--set",
+                                setting, *QUICK)
+    assert code == 2
+    line = error_line(stderr)
+    name, value = setting.split("=")
+    assert f"{name} = {float(value)!r}" in line and "diverges" in line and "expected" in line
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_cpg_at_the_edge_of_its_range_still_runs():
+    # The check refuses divergence only: a strong coupling that integrates is accepted.
+    config = hexapod_cpg.HexapodCpgConfig(coupling=5.0, duration=0.3, warmup_s=0.1)
+    hexapod_cpg.check_cpg_stays_finite(hexapod_cpg.prepare(config), seed=0)
+
+
+@pytest.mark.parametrize("out", ["/proc/locomotor-test/run", "/sys/locomotor-test"])
+def test_an_out_that_cannot_be_created_is_refused_in_one_line(tmp_path, out):
+    code, _, stderr = locomotor(tmp_path, "run", "hexapod-cpg-v1", "--out", out, *QUICK)
+    assert code == 2
+    line = error_line(stderr)
+    assert f"--out {out}: cannot be written" in line and "expected a folder" in line
+    assert list(tmp_path.iterdir()) == []

@@ -323,3 +323,44 @@ def test_rgb_array_render_and_full_check_env() -> None:
         check_env(env.unwrapped)  # includes the render checks and close-twice
     env.close()
     env.close()
+
+
+def test_make_after_import_locomotor_headless_with_the_episode_length_in_the_spec(tmp_path):
+    # A fresh process without a display and without MUJOCO_GL, as on a server: nothing
+    # but `import locomotor` is done before gymnasium.make.
+    import subprocess
+    import sys
+
+    script = (
+        "import gymnasium, locomotor\n"
+        "from gymnasium.utils.env_checker import check_env\n"
+        "env = gymnasium.make('locomotor/Hexapod-v0', duration=0.05, render_mode='rgb_array')\n"
+        "env.reset(seed=0)\n"
+        "frame = env.render()\n"
+        "check_env(env.unwrapped)\n"
+        "steps, truncated = 0, False\n"
+        "while not truncated:\n"
+        "    _, _, terminated, truncated, _ = env.step(env.action_space.sample() * 0)\n"
+        "    steps += 1\n"
+        "    assert not terminated\n"
+        "print(env.spec.max_episode_steps, steps, frame.shape, frame.std() > 0)\n"
+    )
+    environment = {k: v for k, v in os.environ.items()
+                   if k not in ("DISPLAY", "WAYLAND_DISPLAY", "MUJOCO_GL")}
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=environment,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    # The fly's control step is 1 ms: 50 steps in 0.05 s, and the episode has exactly them.
+    assert done.stdout.split() == ["50", "50", "(240,", "320,", "3)", "True"]
+
+
+def test_spec_follows_the_duration_and_body_made_with() -> None:
+    import locomotor  # noqa: F401 - registers the environment
+
+    env = gymnasium.make(ENV_ID, body="drosophibot", duration=0.5)
+    try:
+        # Drosophibot: physics 1 ms, control step 10 ms.
+        assert env.spec.max_episode_steps == env.unwrapped.max_episode_steps == 50
+        assert env.spec.kwargs == {"body": "drosophibot", "duration": 0.5}
+    finally:
+        env.close()

@@ -10,11 +10,18 @@ import pytest
 
 from locomotor.bodies.hexapod import preset
 from locomotor.bodies.legs import LEG_NAMES, joint_names
-from locomotor.sim.loop import ClosedLoop, SimulationUnstable, check_stability
+from locomotor.sim.loop import (
+    ClosedLoop,
+    SimulationUnstable,
+    check_duration,
+    check_stability,
+    interrupted,
+    keep_on_interrupt,
+)
 from locomotor.sim.model import build_hexapod_model
 from locomotor.sim.observation import SensorReader
 from locomotor.sim.rates import Rates
-from locomotor.sim.recorder import Recording
+from locomotor.sim.recorder import Recorder, Recording, RecordingShape
 
 PHYSICS_DT, CONTROL_DT, RECORD_DT = 1e-4, 1e-3, 5e-3
 RATES = Rates(PHYSICS_DT, CONTROL_DT, RECORD_DT)
@@ -352,3 +359,61 @@ def test_duration_not_a_multiple_of_the_record_interval(fly):
     assert result.unstable is None
     assert len(result.recording) == 22
     assert result.recording.time[-1] == pytest.approx(0.102)
+
+
+class CtrlCAt(SineController):
+    """Raises KeyboardInterrupt (as Ctrl-C does) in its step at time ``t0``."""
+
+    def __init__(self, t0: float) -> None:
+        super().__init__()
+        self.t0 = t0
+
+    def step(self, observation, dt: float) -> np.ndarray:
+        if observation.time >= self.t0 - 1e-12:
+            raise KeyboardInterrupt
+        return super().step(observation, dt)
+
+
+def test_ctrl_c_inside_keep_on_interrupt_returns_what_was_recorded(fly):
+    loop = _loop(fly, CtrlCAt(0.05))
+    with keep_on_interrupt() as stop:
+        result = loop.run(0.2, np.random.default_rng(0))
+        assert interrupted()
+        # The job was asked to stop: a further run refuses to start.
+        with pytest.raises(KeyboardInterrupt):
+            loop.run(0.2, np.random.default_rng(0))
+    assert not interrupted()
+    assert result.interrupted and result.unstable is None
+    assert stop.time == pytest.approx(0.05)
+    assert result.sim_seconds == pytest.approx(0.05)
+    # Samples every 5 ms up to 45 ms, then the state it stopped in, at 50 ms.
+    np.testing.assert_allclose(result.recording.time, np.arange(11) * RECORD_DT, atol=1e-9)
+
+
+def test_ctrl_c_outside_keep_on_interrupt_raises(fly):
+    with pytest.raises(KeyboardInterrupt):
+        _loop(fly, CtrlCAt(0.05)).run(0.2, np.random.default_rng(0))
+
+
+def test_a_duration_shorter_than_one_recording_interval_is_refused(fly):
+    with pytest.raises(ValueError, match=r"duration = 1e-09: expected .* >= 0.005 .*record_dt"):
+        _loop(fly, HoldController()).run(1e-9, np.random.default_rng(0))
+    check_duration(RECORD_DT, RATES)  # one interval is enough
+
+
+def test_recording_size_is_what_the_recorder_allocates_and_is_checked(fly):
+    loop = _loop(fly, SineController())
+    shape = RecordingShape(101, loop.index.joint_names, loop.index.leg_names, ("a", "b"))
+    recorder = Recorder(*shape.columns())
+    allocated = sum(getattr(recorder._rec, name).nbytes for name in Recording.ARRAYS)
+    assert shape.n_bytes == allocated
+    shape.check_fits("duration = 0.5", available=2 * allocated)
+    with pytest.raises(ValueError, match=r"duration = 0.5: .*101 samples.* GiB"):
+        shape.check_fits("duration = 0.5", available=2 * allocated - 2)
+
+
+def test_a_recording_larger_than_the_memory_is_refused_before_it_is_allocated(fly, monkeypatch):
+    monkeypatch.setattr("locomotor.sim.recorder.available_memory", lambda: 16 * 2**30)
+    # 1e6 s recorded every 5 ms: 2e8 samples of ~570 bytes, above 100 GiB.
+    with pytest.raises(ValueError, match=r"duration = 1000000.0: .* would need 1\d\d GiB"):
+        _loop(fly, HoldController()).check_run(1e6)

@@ -8,6 +8,7 @@ from locomotor.analysis.plots import (
     plot_attitude,
     plot_com_path,
     plot_joint_traces,
+    plot_load_and_strain,
     plot_stepping_diagram,
 )
 
@@ -123,3 +124,68 @@ def test_attitude_plots_degrees(tmp_path):
     np.testing.assert_allclose(pitch_line.get_ydata(), np.degrees(0.05))
     with pytest.raises(ValueError, match="rpy"):
         plot_attitude(times, rpy[:, :2])
+
+
+def test_stepping_diagram_shows_the_runs_own_times_and_says_black_is_swing():
+    # The last second of a 10 s run: samples from 9.0 s on.
+    contact = np.ones((100, 1), dtype=bool)
+    contact[20:30] = False
+    figure = plot_stepping_diagram(contact, 0.01, leg_names=["only"], t0=9.0)
+    (axes,) = figure.axes
+    assert axes.get_xlim() == pytest.approx((9.0, 10.0))
+    (bar,) = axes.collections[0].get_paths()
+    assert bar.vertices[:, 0].min() == pytest.approx(9.2)
+    assert bar.vertices[:, 0].max() == pytest.approx(9.3)
+    key = {text.get_text(): patch.get_facecolor()
+           for text, patch in zip(axes.get_legend().get_texts(),
+                                  axes.get_legend().legend_handles, strict=True)}
+    assert key == {"swing": (0.0, 0.0, 0.0, 1.0), "stance": (1.0, 1.0, 1.0, 1.0)}
+
+
+def test_cpg_walker_stepping_diagram_reads_the_last_cycles_times(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    from locomotor.analysis import plots
+    from locomotor.experiments import hexapod_cpg
+    from locomotor.sim.recorder import Recording
+
+    # A recorded 2 s fly tripod (period 0.1 s, record_dt 2 ms, samples at 0, 2 ms, ... 2 s):
+    # the last 10 cycles are the last 500 samples, from 1.002 s, each drawn for 2 ms.
+    n = 1001
+    contacts = tripod(n, period=50)
+    rec = Recording(time=np.arange(n) * 2e-3, joint_pos=np.zeros((n, 18)),
+                    joint_vel=np.zeros((n, 18)), joint_cmd=np.zeros((n, 18)),
+                    foot_force=np.zeros((n, 6)), foot_contact=contacts,
+                    foot_clearance=np.zeros((n, 6)), body_pos=np.zeros((n, 3)),
+                    body_quat=np.tile([1.0, 0, 0, 0], (n, 1)), signals=np.zeros((n, 0)),
+                    joint_names=tuple(f"j{i}" for i in range(18)),
+                    leg_names=tuple(f"leg{i}" for i in range(6)), signal_names=())
+    drawn = []
+    original = plots.plot_stepping_diagram
+    monkeypatch.setattr(plots, "plot_stepping_diagram",
+                        lambda *a, **k: drawn.append(original(*a, **k)) or drawn[-1])
+    config = hexapod_cpg.HexapodCpgConfig(duration=2.0).resolved()
+    hexapod_cpg.write_plots(SimpleNamespace(config=config), SimpleNamespace(recording=rec),
+                            tmp_path)
+    (figure,) = drawn
+    assert figure.axes[0].get_xlim() == pytest.approx((1.002, 2.002))
+
+
+def test_load_and_strain_has_every_trace_in_the_legend_and_both_axes_labelled(tmp_path):
+    t = np.linspace(0.0, 2.0, 101)
+    load = np.sin(t)[:, None] * np.ones(6)
+    strain = 5 * np.cos(t)[:, None] * np.ones(6)
+    names = ["L1", "L2", "L3", "R1", "R2", "R3"]
+    path = tmp_path / "load_and_strain.png"
+    figure = plot_load_and_strain(t, load, strain, names, path=path)
+    assert_png(path)
+    assert len(figure.axes) == 12  # a panel and its right-hand twin per leg
+    keys = [text.get_text() for ax in figure.axes if ax.get_legend() is not None
+            for text in ax.get_legend().get_texts()]
+    assert sorted(keys) == ["load u (N m)", "strain y (mV)"]
+    for ax in figure.axes:
+        assert ax.get_ylabel()  # no unlabelled axis, left or right
+        for line in ax.get_lines():
+            assert line.get_label() in keys
+    with pytest.raises(ValueError, match="strain has shape"):
+        plot_load_and_strain(t, load, strain[:, :5], names)

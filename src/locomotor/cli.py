@@ -10,7 +10,7 @@ import traceback
 import typing
 from pathlib import Path
 
-# Only the standard library: MuJoCo must not be imported before the GL backend is chosen.
+# Nothing that imports MuJoCo: it must not be imported before the GL backend is chosen.
 from locomotor.experiments.config import ConfigError
 
 if typing.TYPE_CHECKING:
@@ -21,16 +21,18 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_UNSTABLE = 3
 EXIT_RUN_FAILED = 4
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report a command stopped by Ctrl-C
 
 
 def _select_gl_backend() -> None:
     """Pick EGL for headless rendering unless a backend was chosen or a display exists.
 
     MuJoCo reads MUJOCO_GL when it is first imported, so this runs before any
-    part of the library that imports it.
+    part of the library that imports it (``import locomotor`` does it too).
     """
-    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-        os.environ["MUJOCO_GL"] = "egl"
+    from locomotor import select_gl_backend
+
+    select_gl_backend()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -41,6 +43,14 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"locomotor: error: {message} (see {self.prog} --help)\n")
 
 
+def _folder(text: str) -> Path:
+    """An ``--out`` value: a path; an empty one (which would mean the current folder) is refused."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is empty; expected a folder path (leave --out out for runs/ID)")
+    return Path(text)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="locomotor", description="Neural locomotion control of simulated legged robots."
@@ -49,7 +59,7 @@ def _parser() -> argparse.ArgumentParser:
     commands.add_parser("list", help="list experiment ids with a one-line description")
     run = commands.add_parser("run", help="run an experiment")
     run.add_argument("id", help="experiment id, e.g. hexapod-cpg-v1 (see 'locomotor list')")
-    run.add_argument("--out", type=Path, default=None,
+    run.add_argument("--out", type=_folder, default=None,
                      help="output folder (default runs/ID)")
     run.add_argument("--set", dest="overrides", action="append", default=[],
                      metavar="KEY=VALUE", help="override a config key (repeatable)")
@@ -66,7 +76,7 @@ def _parser() -> argparse.ArgumentParser:
 
 # Long or redundant entries stay in metrics.json only.
 _NOT_IN_SUMMARY = {"sim_seconds", "wall_seconds", "body_length_m", "measured_from_s",
-                   "step_period_s", "max_legs_in_swing", "seed"}
+                   "step_period_s", "max_legs_in_swing", "seed", "interrupted"}
 
 
 def _fail(message: str) -> int:
@@ -101,6 +111,34 @@ def _unstable(message: str, folder: Path | None) -> int:
     return EXIT_UNSTABLE
 
 
+def _interrupted(experiment_id: str, at: float | None, folder: Path | None,
+                 measured: bool) -> int:
+    """Report a run stopped by Ctrl-C: one line, status 130."""
+    when = f" at t = {at:.3f} s simulated" if at is not None else ""
+    if measured:
+        kept = (f"what was recorded until then is in {folder} (metrics.json measures it, "
+                "with interrupted: true)")
+    elif folder is None:
+        kept = "nothing was written"
+    else:  # stopped outside a walk, or a part after it refused to start: nothing measured
+        kept = f"the run was not measured; {folder} keeps what had been written"
+    print(f"locomotor: {experiment_id} interrupted{when}; {kept}", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+def _stopped(experiment_id: str, error: Exception, folder: Path | None) -> int:
+    """The status and line of a run that raised ``error`` (``folder``: None if not started)."""
+    from locomotor.sim.loop import SimulationUnstable
+
+    if isinstance(error, ConfigError):
+        if folder is None:
+            return _fail(str(error))
+        return _run_failed(experiment_id, error, folder)
+    if isinstance(error, SimulationUnstable):  # raised where no recording is left to measure
+        return _unstable(str(error), folder)
+    return _run_failed(experiment_id, error, folder)  # any other failure: one line
+
+
 def _check_seed(seed: int) -> None:
     if seed < 0:
         raise ConfigError(f"--seed {seed}: expected an integer >= 0 (the seed of every "
@@ -122,7 +160,18 @@ def main(argv: list[str] | None = None) -> int:
             not write): one line saying what failed and where what was recorded until
             then is, or that nothing was written (``LOCOMOTOR_DEBUG=1`` adds the
             traceback).
+        130: Ctrl-C stopped the run: one line; a closed-loop walk stopped while it
+            simulated writes what it recorded, measured, with ``interrupted: true`` in
+            ``metrics.json``.
     """
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # while the command starts, before a run could record anything
+        print("locomotor: interrupted; nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _main(argv: list[str] | None) -> int:
     _select_gl_backend()
     args = _parser().parse_args(argv)
     from locomotor.experiments.config import to_jsonable
@@ -147,7 +196,7 @@ def _run(experiment: Experiment, args: argparse.Namespace) -> int:
     from locomotor.experiments.config import apply_overrides
     from locomotor.experiments.output import check_out_dir, remove_files, watch_run
     from locomotor.experiments.registry import RunOptions, run_outputs
-    from locomotor.sim.loop import SimulationUnstable
+    from locomotor.sim.loop import keep_on_interrupt
 
     out_dir = args.out if args.out is not None else Path("runs") / experiment.id
     try:
@@ -163,19 +212,20 @@ def _run(experiment: Experiment, args: argparse.Namespace) -> int:
     # An earlier run's files go once the new run's checks have passed, when it starts;
     # an experiment that resumes reads its folder before that, so they go first.
     clear_first = experiment.resumes_from is not None
-    with watch_run(None if clear_first else lambda: remove_files(out_dir, earlier)) as watch:
+    before_start = None if clear_first else lambda: remove_files(out_dir, earlier)
+    with watch_run(before_start, label=experiment.id) as watch, keep_on_interrupt() as stop:
         try:
             if clear_first:
                 remove_files(out_dir, earlier)
             metrics = experiment.run(config, options)
-        except ConfigError as error:
-            if watch.folder is None:
-                return _fail(str(error))
-            return _run_failed(experiment.id, error, watch.folder)
-        except SimulationUnstable as error:  # raised where no recording is left to measure
-            return _unstable(str(error), watch.folder)
-        except Exception as error:  # any other failure: one line, not a traceback
-            return _run_failed(experiment.id, error, watch.folder)
+        except KeyboardInterrupt:  # outside a simulation, or a second Ctrl-C
+            return _interrupted(experiment.id, stop.time, watch.folder, measured=False)
+        except Exception as error:
+            if stop.time is not None:  # what failed is what the interruption left
+                return _interrupted(experiment.id, stop.time, watch.folder, measured=False)
+            return _stopped(experiment.id, error, watch.folder)
+    if stop.time is not None:
+        return _interrupted(experiment.id, stop.time, out_dir, measured=True)
     if metrics.get("unstable"):
         return _unstable(metrics["unstable"], out_dir)
     summary = {k: v for k, v in metrics.items()

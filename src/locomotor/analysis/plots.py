@@ -12,6 +12,7 @@ from os import PathLike
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.patches import Patch
 
 from locomotor.analysis.gait import HEXAPOD_LEG_NAMES, _validate_contacts, _validate_positive
 
@@ -19,6 +20,7 @@ __all__ = [
     "plot_attitude",
     "plot_com_path",
     "plot_joint_traces",
+    "plot_load_and_strain",
     "plot_stepping_diagram",
 ]
 
@@ -62,11 +64,13 @@ def plot_stepping_diagram(
     ax: Axes | None = None,
     title: str | None = None,
     path: str | PathLike[str] | None = None,
+    t0: float = 0.0,
 ) -> Figure:
     """Draw the classic insect stepping diagram: one row per leg, swing as black bars.
 
     Each leg gets exactly one ``broken_barh`` collection (empty if it never swings), the
-    first leg at the top, time in seconds on x.
+    first leg at the top, the run's time in seconds on x, and a legend saying that black
+    is swing and white stance.
 
     Args:
         contacts: Bool array ``(T, n_legs)``, True = stance.
@@ -75,6 +79,7 @@ def plot_stepping_diagram(
         ax: Axes to draw into (e.g. one of two side-by-side panels); a new figure if None.
         title: Optional axes title.
         path: If given, the figure is saved there.
+        t0: Time of the first sample, s (e.g. 9.0 for the last second of a 10 s run).
 
     Returns:
         The figure holding the diagram.
@@ -90,14 +95,22 @@ def plot_stepping_diagram(
     if len(names) != n_legs:
         raise ValueError(f"leg_names must have {n_legs} entries (one per leg), got {len(names)}")
     axes = _axes_or_new(ax, figsize=(8.0, 0.4 * n_legs + 1.0))
+    start_s = float(t0)
+    if not math.isfinite(start_s):
+        raise ValueError(f"t0 = {t0!r}: expected a finite time in seconds")
     for row in range(n_legs):
-        bars = [(start * step, length * step) for start, length in _swing_runs(table[:, row])]
+        bars = [(start_s + start * step, length * step)
+                for start, length in _swing_runs(table[:, row])]
         # Row 0 at the top, as in published stepping diagrams.
         axes.broken_barh(bars, (n_legs - 1 - row - 0.4, 0.8), facecolors="black")
     axes.set_yticks(range(n_legs), names[::-1])
     axes.set_ylim(-0.6, n_legs - 0.4)
-    axes.set_xlim(0.0, table.shape[0] * step)
+    axes.set_xlim(start_s, start_s + table.shape[0] * step)
     axes.set_xlabel("time (s)")
+    key = [Patch(facecolor="black", label="swing"),
+           Patch(facecolor="white", edgecolor="black", label="stance")]
+    axes.legend(handles=key, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=2,
+                frameon=False, fontsize="small", borderaxespad=0.2)
     if title is not None:
         axes.set_title(title)
     return _save(axes.figure, path)
@@ -264,4 +277,47 @@ def plot_attitude(
         axes.plot(t, np.degrees(series), color="C0")
         axes.set_ylabel(f"{name} (deg)")
     grid[-1].set_xlabel("time (s)")
+    return _save(figure, path)
+
+
+def plot_load_and_strain(
+    times: np.ndarray,
+    load: np.ndarray,
+    strain: np.ndarray,
+    leg_names: Sequence[str],
+    *,
+    path: str | PathLike[str] | None = None,
+) -> Figure:
+    """Each leg's load (left axis) and the strain sensor's output (right axis) over time.
+
+    Args:
+        times: Sample times, s, shape ``(T,)``.
+        load: Load on each leg, N m, ``(T, n_legs)``.
+        strain: Strain-sensor output of each leg, mV, ``(T, n_legs)``.
+        leg_names: One name per leg (one panel each, top to bottom).
+        path: If given, the figure is saved there.
+
+    Returns:
+        The figure: both traces of every panel are in the legend (on the first panel),
+        and every axis, left and right, is labelled.
+    """
+    t = np.asarray(times, dtype=float)
+    load, strain = np.asarray(load, dtype=float), np.asarray(strain, dtype=float)
+    n_legs = len(leg_names)
+    expected = (t.shape[0], n_legs)
+    for name, series in (("load", load), ("strain", strain)):
+        if series.shape != expected:
+            raise ValueError(f"{name} has shape {series.shape}; expected {expected} "
+                             "(one column per leg, one row per time)")
+    figure = Figure(figsize=(10.0, 1.7 * n_legs), layout="constrained")
+    axes = figure.subplots(n_legs, 1, sharex=True, squeeze=False)[:, 0]
+    for leg, (ax, name) in enumerate(zip(axes, leg_names, strict=True)):
+        (load_line,) = ax.plot(t, load[:, leg], color="tab:blue", label="load u (N m)")
+        twin = ax.twinx()
+        (strain_line,) = twin.plot(t, strain[:, leg], color="tab:red", label="strain y (mV)")
+        ax.set_ylabel(f"{name}\nload u (N m)", color="tab:blue")
+        twin.set_ylabel("strain y (mV)", color="tab:red")
+        if leg == 0:  # one key for all panels, on the twin so that no trace covers it
+            twin.legend(handles=[load_line, strain_line], loc="upper left", fontsize="small")
+    axes[-1].set_xlabel("time (s)")
     return _save(figure, path)

@@ -23,7 +23,7 @@ from locomotor.control.gaits import Gait, gait_offsets
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
-from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
+from locomotor.sim.loop import ClosedLoop, RunResult, check_duration, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
 from locomotor.sim.rates import Rates
 from locomotor.worlds.terrain import FlatWorld, StepWorld, World
@@ -123,7 +123,10 @@ class HexapodCpgConfig:
             record_dt=self.record_dt if self.record_dt is not None else 2 * control_dt,
             warmup_s=self.warmup_s if self.warmup_s is not None else defaults.warmup_s,
         )
-        config.rates()
+        try:
+            check_duration(config.duration, config.rates())
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
         if config.warmup_s >= config.duration:  # type: ignore[operator]
             raise ConfigError(
                 f"warmup_s = {config.warmup_s!r}: expected less than duration = "
@@ -188,6 +191,44 @@ def build_walker(config: HexapodCpgConfig) -> CpgWalker:
     )
 
 
+def check_cpg_stays_finite(prepared: PreparedRun, seed: int, cycles: int = 3) -> None:
+    """Refuse a CPG whose integration diverges in its first ``cycles`` step cycles (or 100 steps).
+
+    A walker of its own runs from the run's own initial states, fed the body's initial
+    reading (the CPG does not depend on it), so the run itself is unchanged; a gain or
+    period far out of range (``coupling=1e12``, ``period_s=1e-6``) is found here, before
+    anything is written, instead of failing the run after its start.
+
+    Args:
+        prepared: The prepared run (its config is resolved).
+        seed: The run's seed (the initial states it draws).
+        cycles: Step cycles integrated.
+
+    Raises:
+        ConfigError: The integration gave a non-finite state.
+    """
+    config = prepared.config
+    walker = build_walker(config)
+    walker.reset(np.random.default_rng(seed))
+    reading = prepared.loop.reader.read(prepared.loop.data)
+    dt = config.control_dt
+    # At least 100 steps: a period shorter than the step diverges over a few steps.
+    n_steps = min(config.rates().control_steps(config.duration),
+                  max(100, math.ceil(cycles * config.period_s / dt)))  # type: ignore[operator]
+    try:
+        for _ in range(n_steps):
+            walker.step(reading, dt)  # type: ignore[arg-type]
+        finite = bool(np.isfinite(walker.state).all())
+    except ValueError:  # the network's own check of its integration
+        finite = False
+    if not finite:
+        raise ConfigError(
+            f"coupling = {config.coupling!r}, period_s = {config.period_s!r}, control_dt = "
+            f"{dt!r}: the CPG's integration diverges in its first {n_steps} control steps; "
+            "expected a smaller coupling, a longer period_s or a shorter control_dt"
+        )
+
+
 def world_for(config: HexapodCpgConfig, spec: HexapodSpec) -> World:
     """Flat ground, or the step of a step config."""
     if isinstance(config, HexapodCpgStepConfig):
@@ -214,6 +255,10 @@ def prepare(config: HexapodCpgConfig) -> PreparedRun:
     hexapod = build_hexapod_model(spec, world, config.physics_dt)
     loop = hexapod_loop(hexapod, config.rates(), build_walker(config),
                         contact_threshold_bw=config.contact_threshold_bw)
+    try:  # a recording too large for the memory is refused here, before anything is written
+        loop.check_run(config.duration)
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
     return PreparedRun(config=config, hexapod=hexapod, loop=loop)
 
 
@@ -320,7 +365,7 @@ def write_plots(prepared: PreparedRun, result: RunResult, out_dir: Path) -> list
     last = slice(max(0, len(rec) - round(10 * period / dt)), None)  # type: ignore[operator]
     title = f"{config.body.value}, {config.gait.value} gait, last 10 cycles"
     plot_stepping_diagram(contacts[last], dt, LEG_NAMES, title=title,  # type: ignore[arg-type]
-                          path=out_dir / "stepping_diagram.png")
+                          path=out_dir / "stepping_diagram.png", t0=float(rec.time[last][0]))
     plot_joint_traces(rec.time[last], rec.joint_pos[last], rec.joint_names,
                       reference=rec.joint_cmd[last], path=out_dir / "joint_traces.png")
     plot_com_path(rec.body_pos, path=out_dir / "com_path.png")
@@ -337,12 +382,14 @@ def run(config: HexapodCpgConfig, options: RunOptions) -> dict[str, Any]:
     from locomotor.experiments.output import ProgressBar, attach_video, finish_run
 
     prepared = prepare(config)  # every check happens here, before anything is written
+    check_cpg_stays_finite(prepared, options.seed)
     out_dir = start_run(options.out_dir, prepared.config, options.seed)
     (out_dir / "model.xml").write_text(prepared.hexapod.xml)
     video, on_sample, notes = attach_video(prepared.hexapod.model, prepared.config.video_fps,
                                            options.video)
-    n_steps = prepared.config.rates().control_steps(prepared.config.duration)
-    with ProgressBar(n_steps, enabled=options.progress) as bar:
+    rates = prepared.config.rates()
+    n_steps = rates.control_steps(prepared.config.duration)
+    with ProgressBar(n_steps, enabled=options.progress, step_s=rates.control_dt) as bar:
         result = prepared.loop.run(
             prepared.config.duration, np.random.default_rng(options.seed),
             progress=bar.update, on_sample=on_sample,

@@ -13,6 +13,8 @@ import fnmatch
 import json
 import os
 import sys
+import tempfile
+import time
 from collections.abc import Callable, Collection, Iterator
 from contextvars import ContextVar
 from dataclasses import dataclass
@@ -22,6 +24,7 @@ from types import TracebackType
 import mujoco
 
 from locomotor.experiments.config import ConfigError
+from locomotor.sim.loop import interrupted
 from locomotor.sim.video import VideoRecorder, VideoUnavailable
 
 # Files by which a folder is recognised as holding a run: every run writes both.
@@ -37,23 +40,27 @@ class RunWatch:
             remove an earlier run's files once the new run's checks have passed), or None.
         folder: The run's folder once :func:`start_run` made it; None while the run has
             not started, so nothing of it is written.
+        label: What progress lines name the run by (the experiment id), or None.
     """
 
     before_start: Callable[[], None] | None = None
     folder: Path | None = None
+    label: str | None = None
 
 
 _WATCH: ContextVar[RunWatch | None] = ContextVar("locomotor_run_watch", default=None)
 
 
 @contextlib.contextmanager
-def watch_run(before_start: Callable[[], None] | None = None) -> Iterator[RunWatch]:
+def watch_run(before_start: Callable[[], None] | None = None,
+              label: str | None = None) -> Iterator[RunWatch]:
     """Within the block, :func:`start_run` reports to the watch it yields.
 
     Args:
         before_start: See :attr:`RunWatch.before_start`.
+        label: See :attr:`RunWatch.label`.
     """
-    watch = RunWatch(before_start)
+    watch = RunWatch(before_start, label=label)
     token = _WATCH.set(watch)
     try:
         yield watch
@@ -62,21 +69,70 @@ def watch_run(before_start: Callable[[], None] | None = None) -> Iterator[RunWat
 
 
 class ProgressBar:
-    """A tqdm bar on stderr that appears only once a run has taken a couple of seconds."""
+    """Progress of a run on stderr, once it has taken a couple of seconds.
 
-    def __init__(self, total: int, enabled: bool = True, unit: str = "step") -> None:
+    On a terminal it is a tqdm bar. Elsewhere (a pipe, a log file) it is a line every
+    :attr:`LINE_EVERY_S` seconds, e.g. ``hexapod-cpg-v1: 3.2 / 10.0 s simulated (32%)``,
+    so that a long run in a log is seen to advance.
+
+    Args:
+        total: Units of the whole run.
+        enabled: False shows nothing.
+        unit: Name of a unit (tqdm's ``unit``, and the lines' without ``step_s``).
+        step_s: Simulated seconds per unit: the lines then count simulated seconds.
+        label: What the lines name the run by; None takes the :func:`watch_run` label.
+    """
+
+    DELAY_S = 2.0
+    """Seconds before anything is shown: a short run stays quiet."""
+
+    LINE_EVERY_S = 5.0
+    """Seconds between lines off a terminal (well within the 10 s a log may stay silent)."""
+
+    def __init__(self, total: int, enabled: bool = True, unit: str = "step",
+                 step_s: float | None = None, label: str | None = None) -> None:
         self._bar = None
-        # Only on a terminal: in logs a bar is noise.
-        if enabled and sys.stderr.isatty():
+        self._lines = False
+        self.total, self.count, self.unit, self.step_s = total, 0, unit, step_s
+        watch = _WATCH.get()
+        self.label = label if label is not None else (watch.label if watch else None)
+        if not enabled:
+            return
+        if sys.stderr.isatty():
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total, unit=unit, delay=2.0, file=sys.stderr,
+            self._bar = tqdm(total=total, unit=unit, delay=self.DELAY_S, file=sys.stderr,
                              leave=False, dynamic_ncols=True)
+        else:
+            self._lines = True
+            self._next_line = time.monotonic() + self.DELAY_S
+            self._printed: int | None = None  # the count of the last line
 
     def update(self, count: int) -> None:
         """Advance by ``count`` units."""
         if self._bar is not None:
             self._bar.update(count)
+        elif self._lines:
+            self.count += count
+            now = time.monotonic()
+            if now >= self._next_line:
+                self._next_line = now + self.LINE_EVERY_S
+                self._print_line()
+
+    def line(self) -> str:
+        """The progress line for what was done so far."""
+        done = min(self.count, self.total)
+        share = f"{100 * done / self.total:.0f}%" if self.total else "100%"
+        if self.step_s is not None:
+            text = (f"{done * self.step_s:.1f} / {self.total * self.step_s:.1f} s simulated "
+                    f"({share})")
+        else:
+            text = f"{done} / {self.total} {self.unit}s ({share})"
+        return f"{self.label}: {text}" if self.label else text
+
+    def _print_line(self) -> None:
+        print(self.line(), file=sys.stderr, flush=True)
+        self._printed = self.count
 
     def __enter__(self) -> ProgressBar:
         return self
@@ -85,6 +141,9 @@ class ProgressBar:
                  traceback: TracebackType | None) -> None:
         if self._bar is not None:
             self._bar.close()
+        elif (self._lines and self._printed not in (None, self.count) and kind is None
+              and not interrupted()):
+            self._print_line()  # a log that showed progress also shows the end
 
 
 def attach_video(
@@ -110,10 +169,16 @@ def attach_video(
 def finish_run(
     out_dir: Path, metrics: dict, video: VideoRecorder | None, notes: list[str]
 ) -> dict:
-    """Write ``video.mp4`` (when recorded) and ``metrics.json`` (with the notes); the metrics."""
+    """Write ``video.mp4`` (when recorded) and ``metrics.json`` (with the notes); the metrics.
+
+    ``metrics["interrupted"]`` says whether Ctrl-C stopped the run (see
+    :func:`~locomotor.sim.loop.keep_on_interrupt`): its metrics are then those of the
+    part that was recorded.
+    """
     if video is not None:
         video.write(out_dir / "video.mp4")
         video.close()
+    metrics["interrupted"] = interrupted()
     metrics["notes"] = notes
     (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     return metrics
@@ -159,7 +224,8 @@ def check_out_dir(folder: Path, overwrite: bool, outputs: Collection[str],
         With ``overwrite``, the files of the earlier run in ``folder``; otherwise empty.
 
     Raises:
-        ConfigError: ``folder`` is a file or lies under one; it holds an earlier run
+        ConfigError: ``folder`` is a file or lies under one; it, or the folder it would
+            be made in, cannot be written; it holds an earlier run
             (``config.json`` or ``metrics.json``) and ``overwrite`` is off; or, with
             ``overwrite``, it holds something that no run writes.
     """
@@ -171,8 +237,10 @@ def check_out_dir(folder: Path, overwrite: bool, outputs: Collection[str],
                 if not ancestor.is_dir():
                     raise ConfigError(f"--out {folder}: lies under the file {ancestor}; "
                                       "expected a folder path")
+                _check_writable(folder, ancestor)
                 break
         return []
+    _check_writable(folder, folder)
     present = [name for name in RUN_MARKERS if (folder / name).exists()]
     if not present:
         return []  # not a run's folder: the run writes beside what is there
@@ -191,6 +259,20 @@ def check_out_dir(folder: Path, overwrite: bool, outputs: Collection[str],
             "--overwrite removes only a run's files: move it, or choose another folder"
         )
     return [folder / path for path in ours]
+
+
+def _check_writable(folder: Path, existing: Path) -> None:
+    """Refuse ``folder`` when ``existing`` (it, or its nearest existing parent) takes no files.
+
+    A folder made and removed at once tells, where permission bits do not (a read-only
+    file system, a pseudo file system such as /proc, a user allowed anything).
+    """
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".locomotor-check-", dir=existing))
+    except OSError as error:
+        where = "" if existing == folder else f" in {existing}"
+        raise ConfigError(f"--out {folder}: cannot be written{where} ({error.strerror}); "
+                          "expected a folder that can be created and written") from None
 
 
 def _sort_entries(folder: Path, relative: Path,

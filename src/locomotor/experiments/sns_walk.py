@@ -24,7 +24,7 @@ from locomotor.experiments.checks import positive_fields, warmup
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
-from locomotor.sim.loop import ClosedLoop, RunResult, hexapod_loop
+from locomotor.sim.loop import ClosedLoop, RunResult, check_duration, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
 from locomotor.sim.rates import Rates
 from locomotor.worlds.terrain import FlatWorld
@@ -58,12 +58,12 @@ class SnsWalkConfig:
     def __post_init__(self) -> None:
         positive_fields(self, ("duration", "physics_dt", "control_dt", "record_dt",
                                "contact_threshold_bw"))
-        warmup(self)
         try:
             self.walker_params()
-            self.rates()
+            check_duration(self.duration, self.rates())
         except ValueError as error:
             raise ConfigError(str(error)) from None
+        warmup(self)
 
     def walker_params(self) -> WalkerParams:
         """The walker's parameters (raises ValueError on a command out of range)."""
@@ -94,6 +94,10 @@ def prepare(config: SnsWalkConfig) -> PreparedSnsWalk:
     walker = SnsWalker(hexapod, reflex, config.walker_params())
     loop = hexapod_loop(hexapod, config.rates(), walker,
                         contact_threshold_bw=config.contact_threshold_bw)
+    try:  # a recording too large for the memory is refused here, before anything is written
+        loop.check_run(config.duration)
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
     return PreparedSnsWalk(config, hexapod, reflex, walker, loop)
 
 
@@ -219,7 +223,11 @@ def write_plots(prepared: PreparedSnsWalk, result: RunResult, out_dir: Path) -> 
     """Stepping diagram, joint traces per leg, load and strain per leg, path and heading."""
     import matplotlib.pyplot as plt
 
-    from locomotor.analysis.plots import plot_com_path, plot_stepping_diagram
+    from locomotor.analysis.plots import (
+        plot_com_path,
+        plot_load_and_strain,
+        plot_stepping_diagram,
+    )
 
     rec, config = result.recording, prepared.config
     if len(rec) < 2:
@@ -228,7 +236,7 @@ def write_plots(prepared: PreparedSnsWalk, result: RunResult, out_dir: Path) -> 
     last = slice(max(0, len(rec) - round(5 * 2.2 / dt)), None)  # about five cycles
     contacts = debounce_contacts(rec.foot_contact, max(1, round(0.1 / dt)))
     plot_stepping_diagram(contacts[last], dt, LEG_NAMES, title="sns walker, last 5 cycles",
-                          path=out_dir / "stepping_diagram.png")
+                          path=out_dir / "stepping_diagram.png", t0=float(rec.time[last][0]))
     plot_com_path(rec.body_pos, path=out_dir / "com_path.png")
     t = rec.time[last]
     figure, axes = plt.subplots(3, 6, figsize=(16, 7), sharex=True)
@@ -242,18 +250,8 @@ def write_plots(prepared: PreparedSnsWalk, result: RunResult, out_dir: Path) -> 
     figure.tight_layout()
     figure.savefig(out_dir / "joint_traces.png", dpi=90)
     plt.close(figure)
-    figure, axes = plt.subplots(6, 1, figsize=(10, 10), sharex=True)
-    for leg, name in enumerate(LEG_NAMES):
-        ax = axes[leg]
-        ax.plot(t, rec.signals[last, 6 + leg], color="tab:blue", label="load u (N m)")
-        twin = ax.twinx()
-        twin.plot(t, rec.signals[last, 12 + leg], color="tab:red", label="strain y (mV)")
-        ax.set_ylabel(name)
-    axes[0].legend(loc="upper left", fontsize=8)
-    axes[-1].set_xlabel("time (s)")
-    figure.tight_layout()
-    figure.savefig(out_dir / "load_and_strain.png", dpi=90)
-    plt.close(figure)
+    plot_load_and_strain(t, rec.signals[last, 6:12], rec.signals[last, 12:18], LEG_NAMES,
+                         path=out_dir / "load_and_strain.png")
     return ["stepping_diagram.png", "com_path.png", "joint_traces.png", "load_and_strain.png"]
 
 
@@ -271,8 +269,9 @@ def run(config: SnsWalkConfig, options: RunOptions) -> dict[str, Any]:
     wired = prepared.walker.wired
     (out_dir / "wiring.txt").write_text("\n".join(wired.wiring) + "\n")
     video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video)
-    with ProgressBar(config.rates().control_steps(config.duration),
-                     enabled=options.progress) as bar:
+    rates = config.rates()
+    with ProgressBar(rates.control_steps(config.duration), enabled=options.progress,
+                     step_s=rates.control_dt) as bar:
         result = prepared.loop.run(config.duration, np.random.default_rng(options.seed),
                                    progress=bar.update, on_sample=on_sample)
     result.recording.save(str(out_dir / "timeseries.npz"))

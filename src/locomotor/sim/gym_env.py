@@ -3,29 +3,32 @@
 The environment is the library's closed loop (sensors -> controller ->
 actuators -> physics) with the agent in the controller's seat: each
 :meth:`HexapodEnv.step` applies one action as joint position commands and
-advances the physics by one control step. Nothing is registered with
-Gymnasium on import; call :func:`register_envs` first to use
-``gymnasium.make(ENV_ID)``.
+advances the physics by one control step. ``import locomotor`` registers it with
+Gymnasium as ``locomotor/Hexapod-v0``; ``spec.max_episode_steps`` of a made
+environment is its episode length in steps (``duration`` / ``control_dt``).
 
 Example:
-    >>> from locomotor.sim.gym_env import ENV_ID, register_envs
     >>> import gymnasium
-    >>> register_envs()
-    >>> env = gymnasium.make(ENV_ID, body="fly", duration=1.0)
+    >>> import locomotor
+    >>> env = gymnasium.make("locomotor/Hexapod-v0", body="fly", duration=1.0)
+    >>> env.spec.max_episode_steps
+    1000
     >>> observation, info = env.reset(seed=0)
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
 import gymnasium
 import mujoco
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 
+from locomotor import GYM_ENV_ID
 from locomotor.bodies.hexapod import HexapodSpec, preset
 from locomotor.sim.loop import check_stability
 from locomotor.sim.model import build_hexapod_model
@@ -33,8 +36,8 @@ from locomotor.sim.observation import SensorReader
 from locomotor.sim.rates import Rates
 from locomotor.worlds.terrain import World
 
-ENV_ID = "locomotor/Hexapod-v0"
-"""Gymnasium id under which :func:`register_envs` registers :class:`HexapodEnv`."""
+ENV_ID = GYM_ENV_ID
+"""Gymnasium id of :class:`HexapodEnv` (registered by ``import locomotor``)."""
 
 RENDER_MODES: tuple[str, ...] = ("rgb_array",)
 """Render modes :class:`HexapodEnv` supports besides None."""
@@ -163,6 +166,7 @@ class HexapodEnv(gymnasium.Env):
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 100}
+    _gym_spec: EnvSpec | None = None
 
     def __init__(
         self,
@@ -301,6 +305,21 @@ class HexapodEnv(gymnasium.Env):
     def max_episode_steps(self) -> int:
         """Steps after which an episode is truncated."""
         return self._n_steps
+
+    @property
+    def spec(self) -> EnvSpec | None:  # type: ignore[override]
+        """Gymnasium's registration spec, with this environment's episode length.
+
+        ``gymnasium.make`` sets the spec after the environment is built; the episode
+        length depends on the ``duration`` and body it was built with, so it is filled
+        in here (the environment truncates episodes itself: no TimeLimit is needed).
+        """
+        return self._gym_spec
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        self._gym_spec = (None if value is None
+                          else replace(value, max_episode_steps=self._n_steps))
 
     def action_to_joint_targets(self, action: np.ndarray) -> np.ndarray:
         """Joint angles, rad, that ``action`` commands (after clipping to [-1, 1])."""
@@ -441,7 +460,8 @@ class HexapodEnv(gymnasium.Env):
 def register_envs() -> None:
     """Register :class:`HexapodEnv` with Gymnasium as :data:`ENV_ID` (idempotent).
 
-    Episodes end by themselves at ``duration``, so no TimeLimit wrapper is added.
+    ``import locomotor`` already does; this stays for code that calls it. Episodes end
+    by themselves at ``duration``, so no TimeLimit wrapper is added.
     """
     if ENV_ID not in gymnasium.registry:
         gymnasium.register(id=ENV_ID, entry_point=f"{__name__}:HexapodEnv")

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextvars import ContextVar
 from dataclasses import dataclass
 
 import mujoco
@@ -17,7 +19,7 @@ from locomotor.sim.model import HexapodModel
 from locomotor.sim.observation import SensorReader
 from locomotor.sim.perturbation import Perturbation
 from locomotor.sim.rates import Rates
-from locomotor.sim.recorder import Recorder, Recording
+from locomotor.sim.recorder import Recorder, Recording, RecordingShape
 
 _WARNING_NAMES = {
     int(value): name.removeprefix("mjWARN_")
@@ -78,20 +80,72 @@ def check_stability(
 
 
 @dataclass
+class Interruption:
+    """Whether, and when, Ctrl-C stopped a run inside :func:`keep_on_interrupt`.
+
+    Attributes:
+        time: Simulation time at which the run was stopped, s; None while it was not.
+    """
+
+    time: float | None = None
+
+
+_INTERRUPTION: ContextVar[Interruption | None] = ContextVar("locomotor_interruption",
+                                                            default=None)
+
+
+@contextlib.contextmanager
+def keep_on_interrupt() -> Iterator[Interruption]:
+    """Within the block, Ctrl-C ends a :meth:`ClosedLoop.run` early instead of raising.
+
+    The interrupted run returns what it recorded (``RunResult.interrupted``), so that the
+    caller can measure and write it; the interruption it yields says when. A run started
+    after that raises ``KeyboardInterrupt`` at once: the user asked the whole job to stop.
+    Outside the block Ctrl-C raises ``KeyboardInterrupt`` as usual.
+    """
+    interruption = Interruption()
+    token = _INTERRUPTION.set(interruption)
+    try:
+        yield interruption
+    finally:
+        _INTERRUPTION.reset(token)
+
+
+def interrupted() -> bool:
+    """Whether a run inside the current :func:`keep_on_interrupt` block was interrupted."""
+    interruption = _INTERRUPTION.get()
+    return interruption is not None and interruption.time is not None
+
+
+def check_duration(duration: float, rates: Rates) -> None:
+    """Refuse a duration that does not hold one recording interval.
+
+    Raises:
+        ValueError: ``duration`` is not a finite number >= ``rates.record_dt``.
+    """
+    if not (isinstance(duration, int | float) and math.isfinite(duration)
+            and duration >= rates.record_dt * (1 - 1e-9)):
+        raise ValueError(f"duration = {duration!r}: expected a finite number of seconds >= "
+                         f"{rates.record_dt:g} (one recording interval, record_dt)")
+
+
+@dataclass
 class RunResult:
     """What a run produced.
 
     Attributes:
-        recording: Time series up to the end, or up to the instability.
+        recording: Time series up to the end, or up to the instability or interruption.
         sim_seconds: Simulated time, s.
         wall_seconds: Wall-clock time of the loop, s.
         unstable: The instability that stopped the run, or None.
+        interrupted: Whether Ctrl-C stopped the run (see :func:`keep_on_interrupt`).
     """
 
     recording: Recording
     sim_seconds: float
     wall_seconds: float
     unstable: SimulationUnstable | None
+    interrupted: bool = False
 
     @property
     def real_time_factor(self) -> float:
@@ -169,23 +223,68 @@ class ClosedLoop:
 
         Returns:
             The recording and timings; an instability ends the run early and is
-            returned, not raised, so that what was recorded is kept.
+            returned, not raised, so that what was recorded is kept; so does Ctrl-C
+            inside :func:`keep_on_interrupt`.
+
+        Raises:
+            ValueError: ``duration`` is shorter than one recording interval, or its
+                recording would not fit in memory (checked before anything is allocated).
         """
+        recorder = Recorder(*self.check_run(duration).columns())
         n_steps = self.rates.control_steps(duration)
-        record_every = self.rates.record_every
-        recorder = Recorder(
-            -(-n_steps // record_every) + 1,  # every record_every-th step, plus the end
+        interruption = _INTERRUPTION.get()
+        if interruption is not None and interruption.time is not None:
+            raise KeyboardInterrupt  # an earlier part of the job was interrupted
+        self.reset(rng)
+        started = time.perf_counter()
+        try:
+            unstable = self._steps(n_steps, recorder, progress, on_sample)
+        except KeyboardInterrupt:
+            if interruption is None:
+                raise
+            interruption.time = float(self.data.time)
+            unstable = None
+            if recorder.count < recorder.capacity:  # not stopped after the end was recorded
+                # The state the run stopped in ends the recording, as the end of a full run.
+                recorder.record(self.reader.read(self.data),
+                                self.data.ctrl[self.index.actuator], self.controller.signals())
+        wall = time.perf_counter() - started
+        return RunResult(recorder.result(), float(self.data.time), wall, unstable,
+                         interrupted=interruption is not None and interruption.time is not None)
+
+    def check_run(self, duration: float) -> RecordingShape:
+        """Refuse a run its recording cannot hold; the shape of that recording.
+
+        Nothing is allocated: callers check a run this way before they write anything.
+
+        Raises:
+            ValueError: ``duration`` is shorter than one recording interval, or its
+                recording would not fit in the memory available.
+        """
+        check_duration(duration, self.rates)
+        n_steps = self.rates.control_steps(duration)
+        shape = RecordingShape(
+            -(-n_steps // self.rates.record_every) + 1,  # every record_every-th step, plus the end
             self.index.joint_names,
             self.index.leg_names,
             tuple(self.controller.signal_names),
         )
-        self.reset(rng)
+        shape.check_fits(f"duration = {duration!r}")
+        return shape
+
+    def _steps(
+        self,
+        n_steps: int,
+        recorder: Recorder,
+        progress: Callable[[int], None] | None,
+        on_sample: Callable[[mujoco.MjData], None] | None,
+    ) -> SimulationUnstable | None:
+        """Run ``n_steps`` control steps from the current state; the instability, or None."""
         model, data = self.model, self.data
         substeps, control_dt = self.rates.substeps, self.rates.control_dt
+        record_every = self.rates.record_every
         actuator, controller, reader = self.index.actuator, self.controller, self.reader
         command = np.zeros(len(actuator))
-        unstable = None
-        started = time.perf_counter()
         for step in range(n_steps):
             obs = reader.read(data)
             command = controller.step(obs, control_dt)
@@ -206,12 +305,9 @@ class ClosedLoop:
                 unstable = check_stability(data, step_start, self.index.root_qvel,
                                            self.units.length, self.max_speed)
                 if unstable is not None:
-                    break
-        else:
-            obs = reader.read(data)
-            recorder.record(obs, command, controller.signals())
-        wall = time.perf_counter() - started
-        return RunResult(recorder.result(), float(data.time), wall, unstable)
+                    return unstable
+        recorder.record(reader.read(data), command, controller.signals())
+        return None
 
 
 def hexapod_loop(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,6 +75,71 @@ class Recording:
         return cls(**arrays, **names)
 
 
+def available_memory() -> int | None:
+    """Bytes of memory the system can still give without swapping, or None where unknown."""
+    try:
+        with open("/proc/meminfo") as meminfo:
+            for line in meminfo:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:  # other Unix systems: the free physical pages
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _gib(n_bytes: float) -> str:
+    return f"{n_bytes / 2**30:.3g} GiB"
+
+
+@dataclass(frozen=True)
+class RecordingShape:
+    """The size of a recording, known before it is allocated.
+
+    Attributes:
+        n_samples: Rows.
+        joint_names: Names of the joint columns.
+        leg_names: Names of the leg columns.
+        signal_names: Names of the signal columns.
+    """
+
+    n_samples: int
+    joint_names: tuple[str, ...]
+    leg_names: tuple[str, ...]
+    signal_names: tuple[str, ...]
+
+    @property
+    def n_bytes(self) -> int:
+        """Bytes of the arrays a :class:`Recorder` of this shape allocates."""
+        n_joints, n_legs = len(self.joint_names), len(self.leg_names)
+        floats_per_row = 1 + 3 * n_joints + 2 * n_legs + 3 + 4 + len(self.signal_names)
+        return self.n_samples * (8 * floats_per_row + n_legs)  # contacts: one byte each
+
+    def check_fits(self, what: str, available: int | None = None) -> None:
+        """Refuse a recording larger than half the memory available (the run needs the rest).
+
+        Args:
+            what: The input that asks for this size, named first in the message.
+            available: Bytes available; None reads them from the system.
+
+        Raises:
+            ValueError: The recording would not fit.
+        """
+        available = available_memory() if available is None else available
+        if available is not None and self.n_bytes > available // 2:
+            raise ValueError(
+                f"{what}: its recording ({self.n_samples} samples) would need "
+                f"{_gib(self.n_bytes)} of memory, and {_gib(available)} is available; "
+                "expected a shorter duration or a longer record_dt"
+            )
+
+    def columns(self) -> tuple[int, tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
+        """The arguments of :class:`Recorder` for this shape."""
+        return self.n_samples, self.joint_names, self.leg_names, self.signal_names
+
+
 class Recorder:
     """Fills a :class:`Recording` row by row; the arrays are allocated once."""
 
@@ -101,6 +167,11 @@ class Recorder:
             signal_names=signal_names,
         )
         self.count = 0
+
+    @property
+    def capacity(self) -> int:
+        """Samples allocated."""
+        return len(self._rec.time)
 
     def record(self, obs: Observation, command: np.ndarray, signals: np.ndarray) -> None:
         """Append one sample (the caller keeps within the allocated length)."""
