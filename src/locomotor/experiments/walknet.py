@@ -427,7 +427,7 @@ def write_plots(prepared: PreparedWalknet, result: RunResult, out_dir: Path) -> 
     last = slice(max(0, len(rec) - round(10 * period / dt)), None)
     title = f"walknet, rules {config.rules.value}, last 10 cycles"
     plot_stepping_diagram(contacts[last], dt, LEG_NAMES, title=title,
-                          path=out_dir / "stepping_diagram.png")
+                          path=out_dir / "stepping_diagram.png", t0=float(rec.time[last][0]))
     plot_attitude(rec.time, roll_pitch_yaw(rec.body_quat), path=out_dir / "attitude.png")
     times, phases = phase_series(prepared.controller.events, 0.0)
     figure, ax = plt.subplots(figsize=(8, 3.5))
@@ -456,7 +456,8 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
     video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video)
     learning = None
     total = config.duration + (config.learn_s if config.sensors is Sensors.VIRTUAL else 0.0)
-    with ProgressBar(config.rates().control_steps(total), enabled=options.progress) as bar:
+    with ProgressBar(config.rates().control_steps(total), enabled=options.progress,
+                     step_s=config.rates().control_dt) as bar:
         if config.sensors is Sensors.VIRTUAL:
             learned = learning_walk(prepared, options.seed, bar.update)
             if learned.unstable is not None:
