@@ -13,6 +13,7 @@ import pytest
 
 from locomotor.experiments import climb_learn
 from locomotor.experiments.config import ConfigError
+from locomotor.experiments.output import ProgressBar
 from locomotor.experiments.registry import RunOptions
 from locomotor.learn.campaign import best_climb, read_log
 
@@ -22,6 +23,58 @@ SHORT = {"trials": 3, "max_events": 3, "attempt_cycles": 2.0}
 
 def _log(folder):
     return [json.loads(line) for line in (folder / "trials.jsonl").read_text().splitlines()]
+
+
+LOG_SILENCE_S = 10.0  # the longest a log may go without a progress line
+
+
+class Updates(list):
+    """The (time, line) of each progress update."""
+
+    line_every: float
+
+
+@pytest.fixture
+def progress(monkeypatch):
+    """Every progress update as (time, its line); off a terminal each one prints its line.
+
+    ``line_every`` is the bar's interval between lines off a terminal, before it is set to 0.
+    """
+    updates = Updates()
+    updates.line_every = getattr(ProgressBar, "LINE_EVERY_S", LOG_SILENCE_S)
+    update = ProgressBar.update
+
+    def recorded(bar, count):
+        update(bar, count)
+        updates.append((time.monotonic(), bar.line()))
+
+    monkeypatch.setattr(ProgressBar, "DELAY_S", 0.0, raising=False)
+    monkeypatch.setattr(ProgressBar, "LINE_EVERY_S", 0.0, raising=False)
+    monkeypatch.setattr(ProgressBar, "update", recorded)
+    return updates
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "locomotor.cli", "run", "climb-learn-v1",
+                           *args], capture_output=True, text=True, timeout=300)
+
+
+def _one_line_refusal(done):
+    """The one line of a CLI call refused as bad input (status 2, no traceback)."""
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+    return lines[0]
+
+
+def _copy(source, folder, config=True, lines=None):
+    """A campaign folder holding ``source``'s config.json (if ``config``) and its log lines."""
+    folder.mkdir()
+    if config:
+        (folder / "config.json").write_text((source / "config.json").read_text())
+    log = (source / "trials.jsonl").read_text().splitlines(keepends=True)
+    (folder / "trials.jsonl").write_text("".join(log if lines is None else lines(log)))
+    return folder
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +95,8 @@ def test_every_trial_and_event_is_logged(straight):
         assert (out / name).exists(), name
 
 
-def test_a_killed_campaign_resumes_without_redoing_or_losing_a_trial(straight, tmp_path):
+def test_a_killed_campaign_resumes_without_redoing_or_losing_a_trial(straight, tmp_path,
+                                                                      progress, capsys):
     out = tmp_path / "killed"
     args = json.dumps(SHORT)
     script = (
@@ -61,42 +115,93 @@ def test_a_killed_campaign_resumes_without_redoing_or_losing_a_trial(straight, t
     process.wait()
     finished = _log(out)
     assert 1 <= len(finished) < 3  # killed part-way, after at least one trial
+    capsys.readouterr()
     metrics = climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
-                              RunOptions(out_dir=out, seed=4, progress=False))
+                              RunOptions(out_dir=out, seed=4, progress=True))
     assert metrics["trials_run_this_call"] == 3 - len(finished)
+    # It says in one line that it resumes, and from which trial; progress counts on from there.
+    said = capsys.readouterr().err.splitlines()
+    assert said[0] == (f"climb-learn-v1: resuming at trial {len(finished) + 1} of 3 "
+                       f"({len(finished)} logged in {out / 'trials.jsonl'})")
+    shown = [line for _, line in progress]
+    assert shown[0] == f"{len(finished)} / 3 trials ({100 * len(finished) / 3:.0f}%)"
+    assert shown.count(shown[0]) >= 3  # updated while the first resumed trial runs
+    assert shown[-1] == "3 / 3 trials (100%)" and shown[-1] in said
     resumed = _log(out)
     assert resumed[: len(finished)] == finished  # nothing finished redone or lost
     assert resumed == _log(straight[0])  # and the whole campaign as if never killed
 
 
-def test_a_cut_line_is_dropped_and_rerun(straight, tmp_path):
-    out = tmp_path / "cut"
-    out.mkdir()
-    (out / "config.json").write_text((straight[0] / "config.json").read_text())
-    lines = (straight[0] / "trials.jsonl").read_text().splitlines(keepends=True)
-    (out / "trials.jsonl").write_text(lines[0] + lines[1][:40])
+def test_a_cut_line_is_dropped_and_rerun(straight, tmp_path, capsys):
+    from locomotor.learn.campaign import read_log_contents
+
+    out = _copy(straight[0], tmp_path / "cut", lines=lambda log: [log[0], log[1][:40]])
+    assert read_log_contents(out / "trials.jsonl").cut_line == 2
     assert len(read_log(out / "trials.jsonl")) == 1
     metrics = climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
                               RunOptions(out_dir=out, seed=4, progress=False))
     assert metrics["trials_run_this_call"] == 2 and _log(out) == _log(straight[0])
+    said = capsys.readouterr().err.splitlines()  # the drop is said, in one line
+    assert said[0] == (f"climb-learn-v1: {out / 'trials.jsonl'}: line 2 is not JSON, a line "
+                       f"cut short (e.g. by a kill), and is dropped; trial 2 runs again")
+    assert said[1].startswith("climb-learn-v1: resuming at trial 2 of 3")
 
 
-def test_a_campaign_is_extended_by_more_trials_and_not_cut_short(straight, tmp_path):
+@pytest.mark.parametrize("corrupt", [lambda line: line[:40] + "\n", lambda line: "\n",
+                                     lambda line: "garbage\n"])
+def test_a_corrupt_line_before_the_last_is_refused_with_its_number(straight, tmp_path,
+                                                                   corrupt):
+    # Dropping it would silently drop every valid trial after it.
+    out = _copy(straight[0], tmp_path / "corrupt",
+                lines=lambda log: [log[0], corrupt(log[1]), log[2]])
+    log = out / "trials.jsonl"
+    with pytest.raises(ValueError, match=rf"^{log}: line 2 is not JSON .* 1 line\(s\) follow"):
+        read_log(log)
+    before = log.read_text()
+    with pytest.raises(ConfigError, match="line 2 is not JSON"):
+        climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
+                        RunOptions(out_dir=out, seed=4, progress=False))
+    assert log.read_text() == before  # nothing dropped, nothing run
+
+
+def test_a_campaign_is_extended_by_more_trials_and_not_cut_short(straight, tmp_path, capsys):
     out = tmp_path / "extended"
     two = {**SHORT, "trials": 2}
     climb_learn.run(climb_learn.ClimbLearnConfig(**two), RunOptions(out_dir=out, seed=4))
+    assert "resuming" not in capsys.readouterr().err  # a new campaign does not resume
     metrics = climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
                               RunOptions(out_dir=out, seed=4, progress=False))
     assert metrics["trials_run_this_call"] == 1 and _log(out) == _log(straight[0])
+    log = out / "trials.jsonl"
+    assert capsys.readouterr().err.splitlines() == [
+        f"climb-learn-v1: resuming at trial 3 of 3 (2 logged in {log})"]
+    metrics = climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
+                              RunOptions(out_dir=out, seed=4, progress=False))
+    assert metrics["trials_run_this_call"] == 0
+    assert capsys.readouterr().err.splitlines() == [
+        f"climb-learn-v1: all 3 trials are logged in {log} already; none to run"]
     with pytest.raises(ConfigError, match="holds 3 trials already"):
         climb_learn.run(climb_learn.ClimbLearnConfig(**two), RunOptions(out_dir=out, seed=4))
 
 
-def test_another_config_or_seed_is_not_added_to_a_log(straight):
+@pytest.mark.parametrize(("change", "seed", "says"), [
+    ({}, 5, "(seed = 4 there, 5 now)"),
+    ({"step_height": 1.4e-3}, 4, "(step_height = 0.0009 there, 0.0014 now)"),
+    ({"max_events": 4, "retest_phase": 0.1}, 6,
+     "(max_events = 3 there, 4 now; retest_phase = 0.05 there, 0.1 now; seed = 4 there, 6 now)"),
+])
+def test_another_config_or_seed_is_not_added_to_a_log_and_what_differs_is_named(
+        straight, change, seed, says):
     out, _ = straight
-    with pytest.raises(ConfigError, match="holds a campaign of another config or seed"):
-        climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
-                        RunOptions(out_dir=out, seed=5, progress=False))
+    before = (out / "trials.jsonl").read_text()
+    with pytest.raises(ConfigError, match="holds a campaign of another config or seed") as error:
+        climb_learn.run(climb_learn.ClimbLearnConfig(**{**SHORT, **change}),
+                        RunOptions(out_dir=out, seed=seed, progress=False))
+    message = str(error.value)
+    assert says in message and "\n" not in message
+    # Only what differs: no key that is the same in both, no config printed whole.
+    assert not any(key in message for key in ("start_spread", "attempt_cycles", "trials", "{"))
+    assert (out / "trials.jsonl").read_text() == before
 
 
 def test_the_best_climb_is_the_highest_reward_earliest_on_a_tie():
@@ -135,14 +240,46 @@ def test_the_cli_refuses_a_log_line_that_is_not_a_record_in_one_line(tmp_path):
     out = tmp_path / "odd"
     out.mkdir()
     (out / "trials.jsonl").write_text("[]\n")
-    done = subprocess.run([sys.executable, "-m", "locomotor.cli", "run", "climb-learn-v1",
-                           "--out", str(out), "--no-progress"],
-                          capture_output=True, text=True, timeout=300)
-    assert done.returncode == 2, done.stderr
-    lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in done.stderr
-    assert f"{out / 'trials.jsonl'}: line 1 holds list" in lines[0]
+    line = _one_line_refusal(_cli("--out", str(out), "--no-progress"))
+    assert f"{out / 'trials.jsonl'}: line 1 holds list" in line
     assert sorted(p.name for p in out.iterdir()) == ["trials.jsonl"]  # nothing written
+
+
+def _unchanged(folder):
+    return {p.name: p.read_bytes() for p in folder.iterdir()}
+
+
+def test_the_cli_refuses_a_corrupt_middle_log_line_by_file_and_number(straight, tmp_path):
+    out = _copy(straight[0], tmp_path / "corrupt",
+                lines=lambda log: [log[0], log[1][:30] + "\n", log[2]])
+    files = _unchanged(out)
+    line = _one_line_refusal(_cli("--out", str(out), "--seed", "4", "--no-progress"))
+    assert line.startswith(f"locomotor: error: {out / 'trials.jsonl'}: line 2 is not JSON")
+    assert "Expecting" not in line and _unchanged(out) == files
+
+
+def test_the_cli_refuses_a_log_without_its_config_for_it_cannot_tell_the_seed(straight,
+                                                                              tmp_path):
+    # Trials of seed 4, and no config.json to say so: run with --seed 5 they would be kept
+    # and labelled seed 5. The records do not hold the seed (nor the config): refused.
+    out = _copy(straight[0], tmp_path / "no_config", config=False)
+    files = _unchanged(out)
+    line = _one_line_refusal(_cli("--out", str(out), "--seed", "5", "--no-progress"))
+    assert line == (f"locomotor: error: {out / 'trials.jsonl'}: holds 3 trial(s) but "
+                    "config.json is not beside it, so the config and seed they ran with are "
+                    "unknown; expected the campaign's config.json back to resume it, or a new "
+                    "--out folder (or remove trials.jsonl to start over)")
+    assert _unchanged(out) == files
+
+
+def test_the_cli_names_a_campaign_config_json_that_is_not_json(straight, tmp_path):
+    out = _copy(straight[0], tmp_path / "bad_config")
+    (out / "config.json").write_text('{"config": {"trials": 3,')
+    files = _unchanged(out)
+    line = _one_line_refusal(_cli("--out", str(out), "--seed", "4", "--no-progress"))
+    assert line.startswith(f"locomotor: error: {out / 'config.json'}: is not JSON (line 1, "
+                           "column 25); expected the JSON object")
+    assert "Expecting" not in line and _unchanged(out) == files
 
 
 @pytest.mark.slow

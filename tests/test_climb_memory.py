@@ -6,12 +6,14 @@ import gzip
 import json
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
 
 from locomotor.experiments import climb_test
 from locomotor.experiments.config import ConfigError
+from locomotor.experiments.output import ProgressBar
 from locomotor.experiments.registry import RunOptions
 from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase
 from locomotor.learn.memory import ClimbExample, load_memory, train_memory
@@ -28,6 +30,51 @@ def _clipped(example):
     bounds = [(p.low, p.high) for params in CLIMB_PARAMETERS.values() for p in params]
     return np.array([min(max(v, lo), hi) for v, (lo, hi) in zip(example.values, bounds,
                                                                  strict=True)])
+
+
+LOG_SILENCE_S = 10.0  # the longest a log may go without a progress line
+
+
+class Updates(list):
+    """The (time, line) of each progress update."""
+
+    line_every: float
+
+
+@pytest.fixture
+def progress(monkeypatch):
+    """Every progress update as (time, its line); off a terminal each one prints its line.
+
+    ``line_every`` is the bar's interval between lines off a terminal, before it is set to 0.
+    """
+    updates = Updates()
+    updates.line_every = getattr(ProgressBar, "LINE_EVERY_S", LOG_SILENCE_S)
+    update = ProgressBar.update
+
+    def recorded(bar, count):
+        update(bar, count)
+        updates.append((time.monotonic(), bar.line()))
+
+    monkeypatch.setattr(ProgressBar, "DELAY_S", 0.0, raising=False)
+    monkeypatch.setattr(ProgressBar, "LINE_EVERY_S", 0.0, raising=False)
+    monkeypatch.setattr(ProgressBar, "update", recorded)
+    return updates
+
+
+def _counts_trials(progress, trials):
+    """The lines count trials done up to all of them, and go on while a trial runs."""
+    shown = [line for _, line in progress]
+    assert shown[-1] == f"{trials} / {trials} trials (100%)"
+    # Updates within the first trial, before it ended (a trial takes several seconds of
+    # wall time; each update gives the line off a terminal its chance to be printed).
+    assert shown.count(f"0 / {trials} trials (0%)") >= 3
+    assert [line.split(" / ")[0] for line in shown] == sorted(
+        (line.split(" / ")[0] for line in shown), key=int)
+    # No update far from the next: with a line due every line_every seconds, a log sees
+    # one within line_every plus the longest gap between updates.
+    times = [t for t, _ in progress]
+    gap = max(b - a for a, b in zip(times, times[1:], strict=False))
+    assert gap + progress.line_every < LOG_SILENCE_S
 
 
 @pytest.fixture(scope="module")
@@ -67,13 +114,17 @@ def test_bad_memories_and_heights_are_refused(memory, tmp_path):
         climb_test.ClimbTestConfig(memory=str(tmp_path))
 
 
-def test_climb_test_runs_the_baseline_and_a_memory(memory, tmp_path):
+def test_climb_test_runs_the_baseline_and_a_memory_and_shows_progress(memory, tmp_path,
+                                                                       progress, capsys):
     folder = memory.save(tmp_path / "memory")
     for name, value in (("baseline", "none"), ("with_memory", str(folder))):
         out = tmp_path / name
         metrics = climb_test.run(climb_test.ClimbTestConfig(memory=value, trials=2,
                                                             attempt_cycles=2.0),
-                                 RunOptions(out_dir=out, seed=1, progress=False))
+                                 RunOptions(out_dir=out, seed=1, progress=value == "none"))
+        if value == "none":
+            _counts_trials(progress, 2)
+            assert "2 / 2 trials (100%)" in capsys.readouterr().err.splitlines()
         assert metrics["trials"] == 2
         # Every trial gets past the approach; unadapted, none gets a foothold.
         assert all(p >= ClimbPhase.FRONT_LEGS for p in metrics["furthest_phase_per_trial"])
@@ -89,13 +140,14 @@ def test_climb_test_runs_the_baseline_and_a_memory(memory, tmp_path):
                 memory.values(0.9e-3)[min(CLIMB_PARAMETERS)][0])
 
 
-def test_climb_stairs_runs_with_a_memory_and_needs_one(memory, tmp_path):
+def test_climb_stairs_runs_with_a_memory_and_needs_one(memory, tmp_path, progress):
     from locomotor.experiments import climb_stairs
 
     folder = memory.save(tmp_path / "memory")
     metrics = climb_stairs.run(
         climb_stairs.ClimbStairsConfig(memory=str(folder), trials=1, attempt_cycles=2.0),
-        RunOptions(out_dir=tmp_path / "stairs", seed=0, progress=False))
+        RunOptions(out_dir=tmp_path / "stairs", seed=0, progress=True))
+    _counts_trials(progress, 1)
     assert metrics["trials"] == 1 and len(metrics["stairs_climbed_per_trial"]) == 1
     # The walker reached the first stair and attempted at least its first phase there.
     assert metrics["stairs_climbed_per_trial"][0] > 0 or \
@@ -152,10 +204,13 @@ def test_a_malformed_memory_json_is_named_with_its_key(memory, tmp_path, change,
 def test_a_memory_json_that_is_not_an_object_is_named(tmp_path):
     folder = tmp_path / "memory"
     folder.mkdir()
-    for text, says in (("[1, 2]", "holds list"), ("{not json", "expected a JSON object")):
+    for text, says in (("[1, 2]", "holds list"),
+                       ("{not json", "memory.json: is not JSON (line 1, column 2); expected "
+                                     "the JSON object climb-learn-v1 writes")):
         (folder / "memory.json").write_text(text)
-        with pytest.raises(ValueError, match=says):
+        with pytest.raises(ValueError, match="memory.json") as error:
             load_memory(folder)
+        assert says in str(error.value) and "Expecting" not in str(error.value)
 
 
 def _cli(*args):
@@ -175,6 +230,32 @@ def test_the_cli_refuses_a_malformed_memory_in_one_line_before_writing(memory, t
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in done.stderr
     assert str(folder / "memory.json") in lines[0] and key in lines[0]
+    assert not out.exists()  # refused before the run folder was made
+
+
+def _not_json(folder):
+    (folder / "memory.json").write_text("{not json")
+    return "memory.json: is not JSON (line 1, column 2); expected the JSON object"
+
+
+def _garbage_readout(folder):
+    (folder / "readout.npz").write_bytes(b"\x80\x04 garbage, no archive")
+    return ("readout.npz: is not an .npz archive; expected read-out maps as locomotor saves "
+            "them")
+
+
+@pytest.mark.parametrize("breaks", [_not_json, _garbage_readout])
+def test_the_cli_names_a_memory_file_that_is_not_what_it_should_be(memory, tmp_path, breaks):
+    folder = memory.save(tmp_path / "memory")
+    says = breaks(folder)
+    out = tmp_path / "out"
+    done = _cli("climb-test-v1", "--set", f"memory={folder}", "--out", str(out),
+                "--no-progress")
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr
+    assert f"{folder}/{says}" in lines[0]
+    assert not any(word in lines[0] for word in ("Expecting", "pickle", "allow_pickle"))
     assert not out.exists()  # refused before the run folder was made
 
 

@@ -165,9 +165,65 @@ def test_load_refuses_other_files_and_versions(tmp_path):
     np.savez(tmp_path / "other.npz", weights=np.zeros((1, 4)))
     with pytest.raises(ValueError, match="not a locomotor.readout file"):
         load_readout(tmp_path / "other.npz")
-    (tmp_path / "text.npz").write_text("weights")
-    with pytest.raises(ValueError, match="path"):
-        load_readout(tmp_path / "text.npz")
+
+
+def _saved_fields(tmp_path):
+    path = random_readout(4, 1, np.random.default_rng(0)).save(tmp_path / "maps.npz")
+    with np.load(path) as data:
+        return path, {key: data[key] for key in data.files}
+
+
+def _text(path):
+    path.write_text("weights")
+
+
+def _pickle_header(path):
+    path.write_bytes(b"\x80\x04\x95 not a pickle either")
+
+
+def _cut_archive(path, source):
+    path.write_bytes(source.read_bytes()[:200])
+
+
+def _lone_array(path):
+    with path.open("wb") as file:
+        np.save(file, np.zeros(3))
+
+
+def _lacking_names(path, fields):
+    np.savez(path, **{k: v for k, v in fields.items() if k != "names"})
+
+
+def _text_version(path, fields):
+    np.savez(path, **{**fields, "version": np.array("one")})
+
+
+@pytest.mark.parametrize(("write", "says"), [
+    (_text, "is not an .npz archive"),
+    (_pickle_header, "is not an .npz archive"),
+    (_cut_archive, "an .npz archive"),
+    (_lone_array, "holds a single array, not an .npz archive"),
+    (_lacking_names, "lacks names"),
+    (_text_version, "version, n_inputs or reservoir_shape is not made of integers"),
+    (None, "does not exist"),
+])
+def test_a_file_that_is_no_read_out_file_is_named_with_what_was_expected(tmp_path, write,
+                                                                          says):
+    source, fields = _saved_fields(tmp_path)
+    path = tmp_path / "bad.npz"
+    if write is _cut_archive:
+        write(path, source)
+    elif write in (_lacking_names, _text_version):
+        write(path, fields)
+    elif write is not None:
+        write(path)
+    with pytest.raises(ValueError) as error:
+        load_readout(path)
+    message = str(error.value)
+    assert message.startswith(f"{path}: ") and says in message, message
+    assert message.endswith("expected read-out maps as locomotor saves them (a "
+                            "locomotor.readout .npz file, version 1)")
+    assert "\n" not in message and "pickle" not in message and "zip" not in message
 
 
 @pytest.mark.parametrize(

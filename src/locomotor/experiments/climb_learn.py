@@ -3,7 +3,10 @@
 A campaign of ``trials`` climbing trials (:mod:`locomotor.learn.climb_trial`) on one step,
 each from a random start, logged to ``trials.jsonl`` one trial at a time; a killed run
 started again with the same ``--out`` folder, config and seed resumes from its log
-(:mod:`locomotor.learn.campaign`). Outputs: ``config.json``, ``trials.jsonl``,
+(:mod:`locomotor.learn.campaign`) and says from which trial; a folder whose log does not go
+with the config and seed (another one, or no ``config.json`` to tell) is refused, naming
+what differs. Progress counts trials (a bar on a terminal, a line every few seconds
+otherwise, also while a trial runs). Outputs: ``config.json``, ``trials.jsonl``,
 ``metrics.json`` (trials, climbs, the best climb and its parameters, rewards, times) and the
 plots ``reward_distribution.png`` (the paper's fig. 9b: per trial the range and mean of its
 events' rewards and its cumulative reward) and ``best_profiles.png`` (the best climb's
@@ -18,8 +21,10 @@ upright, for ``hold_cycles`` step cycles (:mod:`locomotor.learn.climb_trial`).
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,9 +35,9 @@ import numpy as np
 from locomotor.experiments.checks import at_least, positive_fields
 from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
 from locomotor.experiments.hexapod_cpg import HexapodCpgStepConfig, prepare
-from locomotor.experiments.output import start_run
+from locomotor.experiments.output import ProgressBar, start_run
 from locomotor.experiments.registry import RunOptions
-from locomotor.learn.campaign import read_log, run_campaign
+from locomotor.learn.campaign import LogContents, OnStep, read_log_contents, run_campaign
 from locomotor.learn.climb_trial import ClimbTrial, TrialConfig
 from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase, ClimbSensor, StepEdge
 from locomotor.learn.memory import ClimbExample, ClimbMemory, load_memory, train_memory
@@ -157,32 +162,129 @@ def build_trial(config: ClimbSetup, max_events: int, retest: bool = True) -> Cli
     return ClimbTrial(loop, sensor, settings)
 
 
-def _check_resume(out_dir: Path, config: ClimbLearnConfig, seed: int) -> None:
-    """Refuse to add to a log written under another config or seed.
+HEARTBEAT_STEPS = 100
+"""Control steps (0.1 s simulated for the fly) between two looks at the progress bar in a
+trial: a trial takes several seconds of wall time, and a log must see a line within 10 s."""
+
+
+def trial_heartbeat(bar: ProgressBar, then: OnStep | None = None) -> OnStep:
+    """An ``on_step`` that lets ``bar`` show its progress while a trial runs; calls ``then``.
+
+    Off a terminal the bar prints its line only when it is updated, and it is updated by a
+    whole trial at the end of each: without these updates of zero trials a log would stay
+    silent for the whole of a long trial.
+    """
+    steps = itertools.count(1)
+
+    def on_step(data: Any, phase: ClimbPhase) -> None:
+        if then is not None:
+            then(data, phase)
+        if next(steps) % HEARTBEAT_STEPS == 0:
+            bar.update(0)
+
+    return on_step
+
+
+MISSING = object()  # a key one of two configs lacks
+
+
+def _json_value(value: object) -> str:
+    return "missing" if value is MISSING else json.dumps(value)
+
+
+def _read_saved_run(path: Path) -> dict[str, Any]:
+    """A campaign's ``config.json`` read and checked: {"config": {...}, "seed": N}.
+
+    Raises:
+        ConfigError: Naming the file and what was expected.
+    """
+    expected = ('expected the JSON object {"config": {...}, "seed": N} that climb-learn-v1 '
+                'writes; restore it, or resume in a new folder')
+    try:
+        saved = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigError(f"{path}: cannot be read ({error}); {expected}") from None
+    except json.JSONDecodeError as error:
+        raise ConfigError(f"{path}: is not JSON (line {error.lineno}, column {error.colno}); "
+                          f"{expected}") from None
+    if not (isinstance(saved, dict) and isinstance(saved.get("config"), dict)
+            and "seed" in saved):
+        raise ConfigError(f"{path}: holds {type(saved).__name__} "
+                          f"{json.dumps(saved)[:60]}; {expected}")
+    return saved
+
+
+def config_differences(before: dict[str, Any], now: dict[str, Any]) -> list[str]:
+    """What differs between a saved ``{"config", "seed"}`` and the run's, one entry each.
+
+    An entry reads ``key = OLD there, NEW now``, for every config key but ``trials`` (a
+    campaign may be extended) and for the seed.
+    """
+    old, new = dict(before["config"]), dict(now["config"])
+    old.pop("trials", None)
+    new.pop("trials", None)
+    differences = [f"{key} = {_json_value(old.get(key, MISSING))} there, "
+                   f"{_json_value(new.get(key, MISSING))} now"
+                   for key in sorted(old.keys() | new.keys())
+                   if old.get(key, MISSING) != new.get(key, MISSING)]
+    if before["seed"] != now["seed"]:
+        differences.append(f"seed = {_json_value(before['seed'])} there, {now['seed']} now")
+    return differences
+
+
+def _check_resume(out_dir: Path, config: ClimbLearnConfig, seed: int) -> LogContents:
+    """The log a campaign resumes from; refuses one written under another config or seed.
 
     Only ``trials`` may differ: trial ``i`` does not depend on how many there are, so a
-    campaign can be extended by more trials.
+    campaign can be extended by more trials. A log whose ``config.json`` is gone is refused
+    too: what config and seed its trials ran with can no longer be told.
+
+    Raises:
+        ConfigError: Naming the file and what was expected, before anything is written.
     """
     saved, log = out_dir / "config.json", out_dir / "trials.jsonl"
-    if not log.exists():
-        return
     try:
-        logged = len(read_log(log))  # a malformed log is bad input, refused before a write
+        contents = read_log_contents(log)  # a malformed log is bad input, refused before a write
     except ValueError as error:
         raise ConfigError(str(error)) from None
-    if saved.exists():
-        before = json.loads(saved.read_text())
-        now = json.loads(json.dumps({"config": to_jsonable(config), "seed": seed}))
-        before["config"].pop("trials", None)
-        now["config"].pop("trials", None)
-        if logged > config.trials:
-            raise ConfigError(f"trials = {config.trials!r}: the log in {str(out_dir)!r} holds "
-                              f"{logged} trials already; expected trials >= {logged}")
-        if before != now:
+    if not log.exists():
+        return contents
+    logged = len(contents.records)
+    if not saved.exists():
+        if logged:
             raise ConfigError(
-                f"out_dir = {str(out_dir)!r}: holds a campaign of another config or seed "
-                f"({before}); expected {now}, or a new folder"
-            )
+                f"{log}: holds {logged} trial(s) but {saved.name} is not beside it, so the "
+                f"config and seed they ran with are unknown; expected the campaign's "
+                f"{saved.name} back to resume it, or a new --out folder (or remove "
+                f"{log.name} to start over)")
+        return contents
+    before = _read_saved_run(saved)
+    now = json.loads(json.dumps({"config": to_jsonable(config), "seed": seed}))
+    if logged > config.trials:
+        raise ConfigError(f"trials = {config.trials!r}: the log in {str(out_dir)!r} holds "
+                          f"{logged} trials already; expected trials >= {logged}")
+    differences = config_differences(before, now)
+    if differences:
+        raise ConfigError(
+            f"--out {out_dir}: holds a campaign of another config or seed "
+            f"({'; '.join(differences)}); expected the same config and seed to resume it, "
+            f"--overwrite to replace it, or a new folder")
+    return contents
+
+
+def say_resume(log: Path, contents: LogContents, n_trials: int) -> None:
+    """Say on stderr, in a line each, that a campaign resumes and that a cut line was dropped."""
+    if contents.cut_line is not None:
+        print(f"climb-learn-v1: {log}: line {contents.cut_line} is not JSON, a line cut short "
+              f"(e.g. by a kill), and is dropped; trial {contents.cut_line} runs again",
+              file=sys.stderr)
+    logged = len(contents.records)
+    if logged >= n_trials:
+        print(f"climb-learn-v1: all {n_trials} trials are logged in {log} already; none to run",
+              file=sys.stderr)
+    elif logged:
+        print(f"climb-learn-v1: resuming at trial {logged + 1} of {n_trials} ({logged} logged "
+              f"in {log})", file=sys.stderr)
 
 
 def campaign_metrics(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: int | None,
@@ -279,13 +381,17 @@ def run(config: ClimbLearnConfig, options: RunOptions) -> dict[str, Any]:
     """Run (or resume) ``climb-learn-v1``; learns the best climb into ``memory/``."""
     from locomotor.experiments.output import finish_run
 
-    trial = build_trial(config, config.max_events)
     out_dir = Path(options.out_dir)
-    _check_resume(out_dir, config, options.seed)
+    logged = _check_resume(out_dir, config, options.seed)
+    trial = build_trial(config, config.max_events)
     out_dir = start_run(out_dir, config, options.seed)
+    say_resume(out_dir / "trials.jsonl", logged, config.trials)
     started = time.perf_counter()
-    summary = run_campaign(trial, config.trials, options.seed, out_dir / "trials.jsonl",
-                           config.start_spread)
+    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
+        bar.update(len(logged.records))
+        summary = run_campaign(trial, config.trials, options.seed, out_dir / "trials.jsonl",
+                               config.start_spread, on_trial=lambda: bar.update(1),
+                               on_step=trial_heartbeat(bar))
     wall = time.perf_counter() - started
     metrics = campaign_metrics(config, summary.trials, summary.best, summary.ran, wall)
     memory = learn_memory(config, summary.trials, summary.best, options.seed)

@@ -6,6 +6,7 @@ before), ``tread`` apart. For each stair in turn the memory (``memory=DIR``, fro
 attempt each (no RFG); the walker then walks on towards the next one. A trial climbs the
 flight when the hind feet stand on the last stair. Each of ``trials`` trials starts from a
 random position and CPG state (child ``i`` of ``numpy.random.SeedSequence(seed)``).
+Progress counts trials.
 
 Outputs: ``config.json``, ``metrics.json`` (flights climbed out of trials, stairs climbed per
 trial, the phase each trial ended in on its last stair, per stair how often it was
@@ -24,11 +25,11 @@ import numpy as np
 
 from locomotor.bodies.hexapod import preset
 from locomotor.experiments.checks import positive_fields
-from locomotor.experiments.climb_learn import ClimbApproach, _count
+from locomotor.experiments.climb_learn import ClimbApproach, _count, trial_heartbeat
 from locomotor.experiments.climb_plots import plot_joint_traces, plot_trajectories, trace_recorder
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.hexapod_cpg import HexapodCpgConfig, build_walker
-from locomotor.experiments.output import start_run
+from locomotor.experiments.output import ProgressBar, start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.learn.climb_trial import ClimbTrial
 from locomotor.learn.climbing import ClimbSensor, StepEdge
@@ -98,21 +99,24 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
     out_dir = start_run(options.out_dir, config, options.seed)
     started = time.perf_counter()
     stairs_climbed, stopped, traces = [], [], []
-    for child in np.random.SeedSequence(options.seed).spawn(config.trials):
-        rng = np.random.default_rng(child)
-        offset = float(rng.uniform(-config.start_spread, config.start_spread))
-        rows: list[np.ndarray] = []
-        climbed = 0
-        for k, sensor in enumerate(sensors):
-            trial.sensor = sensor
-            result = trial.run(rng, lambda phase, rfg, k=k: proposals[k][phase], offset,
-                               trace_recorder(trial, rows, 4 * k), reset=(k == 0))
-            if not result.climbed:
-                break
-            climbed += 1
-        stopped.append(result.reached)
-        stairs_climbed.append(climbed)
-        traces.append(np.array(rows))
+    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
+        for child in np.random.SeedSequence(options.seed).spawn(config.trials):
+            rng = np.random.default_rng(child)
+            offset = float(rng.uniform(-config.start_spread, config.start_spread))
+            rows: list[np.ndarray] = []
+            climbed = 0
+            for k, sensor in enumerate(sensors):
+                trial.sensor = sensor
+                result = trial.run(rng, lambda phase, rfg, k=k: proposals[k][phase], offset,
+                                   trial_heartbeat(bar, trace_recorder(trial, rows, 4 * k)),
+                                   reset=(k == 0))
+                if not result.climbed:
+                    break
+                climbed += 1
+            stopped.append(result.reached)
+            stairs_climbed.append(climbed)
+            traces.append(np.array(rows))
+            bar.update(1)
     wall = time.perf_counter() - started
     n = len(config.heights)
     metrics = json_clean({

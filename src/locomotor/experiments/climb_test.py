@@ -8,7 +8,7 @@ upright, for ``hold_cycles`` step cycles. ``memory=none`` is the baseline: the w
 keeps its walking parameters in every phase. A memory that cannot be read (a malformed
 ``memory.json``) is refused by the config's check, before anything is written. Each of
 ``trials`` trials starts from a random position and a random CPG state (child ``i`` of
-``numpy.random.SeedSequence(seed)``).
+``numpy.random.SeedSequence(seed)``). Progress counts trials.
 
 Outputs: ``config.json``, ``metrics.json`` (climbs out of trials, per trial how far it got,
 the values used), ``trials.jsonl``, ``trajectories.png`` (the centre of mass and the leg
@@ -26,10 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from locomotor.experiments.climb_learn import ClimbSetup, _count, build_trial
+from locomotor.experiments.climb_learn import ClimbSetup, _count, build_trial, trial_heartbeat
 from locomotor.experiments.climb_plots import plot_joint_traces, plot_trajectories, trace_recorder
 from locomotor.experiments.config import ConfigError, json_clean
-from locomotor.experiments.output import start_run
+from locomotor.experiments.output import ProgressBar, start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.learn.campaign import trial_record
 from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase
@@ -80,13 +80,16 @@ def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:
     records, traces = [], []
     started = time.perf_counter()
     children = np.random.SeedSequence(options.seed).spawn(config.trials)
-    for index, child in enumerate(children):
-        rng = np.random.default_rng(child)
-        offset = float(rng.uniform(-config.start_spread, config.start_spread))
-        rows: list[np.ndarray] = []
-        result = trial.run(rng, choose, offset, trace_recorder(trial, rows))
-        records.append(trial_record(index, offset, result))
-        traces.append(np.array(rows))
+    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
+        for index, child in enumerate(children):
+            rng = np.random.default_rng(child)
+            offset = float(rng.uniform(-config.start_spread, config.start_spread))
+            rows: list[np.ndarray] = []
+            result = trial.run(rng, choose, offset,
+                               trial_heartbeat(bar, trace_recorder(trial, rows)))
+            records.append(trial_record(index, offset, result))
+            traces.append(np.array(rows))
+            bar.update(1)
     wall = time.perf_counter() - started
     (out_dir / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
     climbs = sum(r["climbed"] for r in records)

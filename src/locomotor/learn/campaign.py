@@ -6,10 +6,12 @@ state and every RFG draw. So trial ``i`` is the same whether it runs in one go o
 restart, and a campaign is the same bit for bit for one seed.
 
 The log (``trials.jsonl``) holds one JSON object per finished trial, written and flushed
-when the trial ends. On start the campaign reads it back, keeps every complete line (a line
-cut short by a kill is dropped) and runs only the trials not yet logged. The best climb is
-the climbing trial with the highest cumulative reward (the earliest on a tie): the paper
-learns a climb into the memory only when it beats the best so far.
+when the trial ends. On start the campaign reads it back and runs only the trials not yet
+logged. Only the last line may be unreadable (a line cut short by a kill): it is dropped
+and its trial runs again. An unreadable line before others is refused, since dropping it
+would drop every trial logged after it. The best climb is the climbing trial with the
+highest cumulative reward (the earliest on a tie): the paper learns a climb into the
+memory only when it beats the best so far.
 """
 
 from __future__ import annotations
@@ -17,15 +19,22 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from locomotor.learn.climb_trial import ClimbTrial, TrialResult
+from locomotor.learn.climbing import ClimbPhase
 
-__all__ = ["CampaignSummary", "best_climb", "read_log", "run_campaign"]
+__all__ = ["CampaignSummary", "LogContents", "best_climb", "read_log", "read_log_contents",
+           "run_campaign"]
+
+# What a trial calls after every control step (see ClimbTrial.run).
+OnStep = Callable[[mujoco.MjData, ClimbPhase], None]
 
 
 @dataclass(frozen=True)
@@ -58,21 +67,47 @@ def trial_record(index: int, start_offset: float, result: TrialResult) -> dict[s
     }
 
 
-def read_log(path: Path) -> list[dict[str, Any]]:
-    """The complete trial records of a log, in order (missing file: none).
+@dataclass(frozen=True)
+class LogContents:
+    """What a campaign's log holds.
+
+    Attributes:
+        records: The complete trial records, in order.
+        cut_line: Number (from 1) of the last line when it was not JSON, a line cut short
+            by a kill, which is dropped so that its trial runs again; None if none was.
+    """
+
+    records: list[dict[str, Any]]
+    cut_line: int | None = None
+
+
+def read_log_contents(path: Path) -> LogContents:
+    """The trial records of a log and whether its last line was cut short (missing file: none).
 
     Raises:
-        ValueError: Naming the file and line, on a line that is JSON but not a trial's
-            record (not an object, or another trial's number).
+        ValueError: Naming the file and the line, on a file that cannot be read as text, a
+            line before the last that is not JSON, or a line that is JSON but not a
+            trial's record (not an object, or another trial's number).
     """
     if not path.exists():
-        return []
+        return LogContents([])
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(f"{path}: cannot be read as text ({error}); expected the campaign's "
+                         f"log, one trial's JSON record per line") from None
     records = []
-    for number, line in enumerate(path.read_text().splitlines()):
+    for number, line in enumerate(lines):
         try:
             record = json.loads(line)
-        except json.JSONDecodeError:
-            break  # a line cut short by a kill: the trial reruns
+        except json.JSONDecodeError as error:
+            if number == len(lines) - 1:
+                return LogContents(records, number + 1)  # cut short by a kill: it reruns
+            raise ValueError(
+                f"{path}: line {number + 1} is not JSON (column {error.colno}) and "
+                f"{len(lines) - number - 1} line(s) follow it; expected one trial's JSON record "
+                f"per line (only the last line, cut short by a kill, is dropped): repair or "
+                f"remove line {number + 1}, or resume from a new folder") from None
         if not isinstance(record, dict):
             raise ValueError(f"{path}: line {number + 1} holds {type(record).__name__} "
                              f"{_shorten(line)}, expected a JSON object (one trial's record)")
@@ -80,7 +115,12 @@ def read_log(path: Path) -> list[dict[str, Any]]:
             raise ValueError(f"{path}: line {number + 1} holds trial {record.get('trial')!r}, "
                              f"expected trial {number}")
         records.append(record)
-    return records
+    return LogContents(records)
+
+
+def read_log(path: Path) -> list[dict[str, Any]]:
+    """The complete trial records of a log, in order (see :func:`read_log_contents`)."""
+    return read_log_contents(path).records
 
 
 def _shorten(text: str, limit: int = 60) -> str:
@@ -97,7 +137,8 @@ def best_climb(trials: list[dict[str, Any]]) -> int | None:
 
 
 def run_campaign(trial: ClimbTrial, n_trials: int, seed: int, log_path: Path,
-                 start_spread: float) -> CampaignSummary:
+                 start_spread: float, on_trial: Callable[[], None] | None = None,
+                 on_step: OnStep | None = None) -> CampaignSummary:
     """Run (or finish) a campaign of ``n_trials`` trials, logging each to ``log_path``.
 
     Args:
@@ -106,12 +147,15 @@ def run_campaign(trial: ClimbTrial, n_trials: int, seed: int, log_path: Path,
         seed: The campaign's seed.
         log_path: The log; trials already in it are not run again.
         start_spread: Half-width of the start positions' range, m (>= 0).
+        on_trial: Called after each trial this call runs is logged (e.g. progress).
+        on_step: Passed on to :meth:`ClimbTrial.run`: called after every control step.
 
     Returns:
         The summary of the whole log.
 
     Raises:
-        ValueError: On bad arguments, or a log longer than ``n_trials`` or out of order.
+        ValueError: On bad arguments, or a log longer than ``n_trials``, out of order or
+            with an unreadable line before its last.
     """
     if not (isinstance(n_trials, int) and n_trials >= 1):
         raise ValueError(f"n_trials = {n_trials!r}: expected an integer >= 1")
@@ -128,12 +172,15 @@ def run_campaign(trial: ClimbTrial, n_trials: int, seed: int, log_path: Path,
         for index in range(len(trials), n_trials):
             rng = np.random.default_rng(children[index])
             offset = float(rng.uniform(-start_spread, start_spread))
-            record = trial_record(index, offset, trial.run(rng, start_offset=offset))
+            result = trial.run(rng, start_offset=offset, on_step=on_step)
+            record = trial_record(index, offset, result)
             log.write(json.dumps(record) + "\n")
             log.flush()
             os.fsync(log.fileno())
             trials.append(record)
             ran += 1
+            if on_trial is not None:
+                on_trial()
     return CampaignSummary(trials, ran, best_climb(trials))
 
 

@@ -244,11 +244,14 @@ def read_memory_meta(path: Path) -> dict[str, Any]:
             a missing key, a wrong type, or a memory of another input scale or parameter set.
     """
     where = str(path)
+    expected = "expected the JSON object climb-learn-v1 writes in its memory/ folder"
     try:
         meta = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ValueError(f"{where}: expected a JSON object written by climb-learn-v1 "
-                         f"({error})") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(f"{where}: cannot be read as text ({error}); {expected}") from None
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{where}: is not JSON (line {error.lineno}, column {error.colno}); "
+                         f"{expected}") from None
     if not isinstance(meta, dict):
         raise ValueError(f"{where}: holds {type(meta).__name__} {meta!r}, expected a JSON "
                          f"object written by climb-learn-v1")

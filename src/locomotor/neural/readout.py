@@ -33,6 +33,7 @@ made for a different reservoir.
 from __future__ import annotations
 
 import os
+import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -414,21 +415,19 @@ def load_readout(
         n_inputs = size
     elif n_inputs is not None:
         n_inputs = count("n_inputs", n_inputs)
+    fields = _read_fields(path)
     try:
-        with np.load(path, allow_pickle=False) as data:
-            fields = {key: data[key] for key in data.files}
-    except (OSError, ValueError) as error:
-        raise ValueError(f"path: expected a read-out .npz file, got {name!r} ({error})") from None
-    if "format" not in fields or str(fields["format"]) != FILE_FORMAT:
-        raise ValueError(f"path: {name!r} is not a {FILE_FORMAT} file")
-    version = int(fields["version"])
+        version = int(fields["version"])
+        stored_shape = tuple(int(s) for s in np.atleast_1d(fields["reservoir_shape"])) or None
+        stored_inputs = int(fields["n_inputs"])
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: version, n_inputs or reservoir_shape is not made of "
+                         f"integers; expected {_EXPECTED}") from None
     if version != FILE_VERSION:
         raise ValueError(
             f"path: {name!r} is read-out file version {version}; this locomotor reads version "
             f"{FILE_VERSION}"
         )
-    stored_shape = tuple(int(s) for s in fields["reservoir_shape"]) or None
-    stored_inputs = int(fields["n_inputs"])
     if n_inputs is not None and stored_inputs != n_inputs:
         raise ValueError(
             f"path: {name!r} holds read-outs trained on a reservoir of {stored_inputs} neurons"
@@ -441,12 +440,59 @@ def load_readout(
             f"{_shape_text(stored_shape)}; this reservoir has shape{_shape_text(expected_shape)}: "
             f"retrain the read-outs for it"
         )
-    return ReadoutMaps(
-        fields["weights"],
-        tuple(str(map_name) for map_name in fields["names"]),
-        float(fields["eta"]),
-        str(fields["mode"]),  # type: ignore[arg-type]
-        str(fields["normalisation"]),  # type: ignore[arg-type]
-        float(fields["epsilon"]),
-        stored_shape,
-    )
+    try:
+        return ReadoutMaps(
+            fields["weights"],
+            tuple(str(map_name) for map_name in np.atleast_1d(fields["names"])),
+            float(fields["eta"]),
+            str(fields["mode"]),  # type: ignore[arg-type]
+            str(fields["normalisation"]),  # type: ignore[arg-type]
+            float(fields["epsilon"]),
+            stored_shape,
+        )
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name}: {' '.join(str(error).split())}; expected {_EXPECTED}") from None
+
+
+_EXPECTED = (f"read-out maps as locomotor saves them (a {FILE_FORMAT} .npz file, version "
+             f"{FILE_VERSION})")
+_FIELDS = ("format", "version", "weights", "names", "eta", "mode", "normalisation", "epsilon",
+           "n_inputs", "reservoir_shape")
+
+
+def _read_fields(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
+    """Every array of a read-out file, refusing a file that is not one in words that name it.
+
+    numpy's own messages speak of pickles and zip headers; the user needs to know which
+    file is no read-out file, and what was expected.
+
+    Raises:
+        ValueError: On a missing or unreadable file, one that is not an ``.npz`` archive
+            (or holds objects that need unpickling), or one without every read-out array.
+    """
+    name = str(path)
+    try:
+        data = np.load(path, allow_pickle=False)
+    except FileNotFoundError:
+        raise ValueError(f"{name}: does not exist; expected {_EXPECTED}") from None
+    except OSError as error:
+        raise ValueError(f"{name}: cannot be read ({error.strerror or error}); "
+                         f"expected {_EXPECTED}") from None
+    except (ValueError, EOFError, zipfile.BadZipFile):  # pickled data, a bad or cut archive
+        raise ValueError(f"{name}: is not an .npz archive; expected {_EXPECTED}") from None
+    if not isinstance(data, np.lib.npyio.NpzFile):  # a lone .npy array
+        raise ValueError(f"{name}: holds a single array, not an .npz archive; "
+                         f"expected {_EXPECTED}")
+    try:
+        with data:
+            fields = {key: data[key] for key in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+        raise ValueError(f"{name}: is a damaged or unreadable .npz archive; "
+                         f"expected {_EXPECTED}") from None
+    if "format" not in fields or str(fields["format"]) != FILE_FORMAT:
+        raise ValueError(f"{name}: is not a {FILE_FORMAT} file (its format array is missing "
+                         f"or another); expected {_EXPECTED}")
+    missing = [key for key in _FIELDS if key not in fields]
+    if missing:
+        raise ValueError(f"{name}: lacks {', '.join(missing)}; expected {_EXPECTED}")
+    return fields
