@@ -8,7 +8,7 @@ import pytest
 from locomotor.cli import main
 from locomotor.experiments import hexapod_cpg
 
-WALL_CLOCK_KEYS = {"wall_seconds", "real_time_factor"}
+WALL_CLOCK_KEYS = {"wall_seconds", "real_time_factor", "compile_seconds"}
 
 
 def run_cli(capsys, *args):
@@ -160,6 +160,112 @@ def test_without_gl_the_run_says_how_to_get_it_and_writes_the_rest(tmp_path, cap
     metrics = json.loads((out / "metrics.json").read_text())
     assert "video not written" in metrics["notes"][0]
     assert (out / "stepping_diagram.png").exists()
+
+
+def test_video_is_quick_by_default_and_full_quality_one_flag_away(tmp_path, capsys,
+                                                                  monkeypatch):
+    import mujoco
+
+    from locomotor.experiments import output
+    from locomotor.sim.video import VideoRecorder
+
+    def shadows_and_reflections(recorder):
+        flags = recorder._renderer.scene.flags
+        return (bool(flags[mujoco.mjtRndFlag.mjRND_SHADOW]),
+                bool(flags[mujoco.mjtRndFlag.mjRND_REFLECTION]))
+
+    made = []
+
+    class Spy(VideoRecorder):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(shadows_and_reflections(self))
+
+    prepared = hexapod_cpg.prepare(hexapod_cpg.HexapodCpgConfig(duration=0.3, warmup_s=0.1))
+    default = VideoRecorder(prepared.hexapod.model, 10.0)
+    # Shadows and reflections make a software-rendered frame ~5x slower: off by default.
+    assert shadows_and_reflections(default) == (False, False)
+    default.close()
+    monkeypatch.setattr(output, "VideoRecorder", Spy)
+    out = tmp_path / "full"
+    code, _, _ = run_cli(capsys, "run", "hexapod-cpg-v1", "--out", str(out), "--video-full",
+                         "--set", "duration=0.3", "--set", "warmup_s=0.1",
+                         "--set", "video_fps=10", "--no-progress")
+    assert code == 0 and (out / "video.mp4").exists()
+    assert made == [(True, True)]
+
+
+def test_off_a_terminal_compilation_and_the_stages_after_the_simulation_are_named(
+        tmp_path, capsys, monkeypatch):
+    import types
+
+    from numba.core import event
+
+    from locomotor.sim import jit, loop
+
+    kernel = types.SimpleNamespace(py_func=types.SimpleNamespace(__module__="tests.cli_kernels"))
+    steps = loop.ClosedLoop._steps
+
+    def compile_then_step(self, *args):  # a first run: the controller's kernels compile
+        with event.trigger_event("numba:compile", data={"dispatcher": kernel}):
+            pass
+        return steps(self, *args)
+
+    monkeypatch.setattr(loop.ClosedLoop, "_steps", compile_then_step)
+    monkeypatch.setattr(jit._CLOCK, "announced", set())
+    out = tmp_path / "stages"
+    code, _, stderr = run_cli(capsys, "run", "hexapod-cpg-v1", "--out", str(out), "--video",
+                              "--set", "duration=0.3", "--set", "warmup_s=0.1",
+                              "--set", "video_fps=10")
+    assert code == 0, stderr
+    lines = stderr.splitlines()
+    # (With empty caches the real kernels compile too, and are named the same way.)
+    assert any(line.startswith("locomotor: compiling the kernels of tests.cli_kernels")
+               for line in lines)
+    assert "hexapod-cpg-v1: writing the plots" in lines
+    assert "hexapod-cpg-v1: writing video.mp4 (3 frames)" in lines
+    assert jit._CLOCK.announce_to is None  # the command's stream is let go of after it
+    quiet = tmp_path / "quiet"
+    code, _, stderr = run_cli(capsys, "run", "hexapod-cpg-v1", "--out", str(quiet), "--video",
+                              "--set", "duration=0.3", "--set", "warmup_s=0.1",
+                              "--set", "video_fps=10", "--no-progress")
+    assert code == 0 and stderr == ""
+
+
+def test_metrics_report_compile_seconds_apart_from_the_loops_wall_time(tmp_path, capsys,
+                                                                       monkeypatch):
+    """A first run's compilation (forced here, on a fake clock) is not the loop's time."""
+    from numba.core import event
+
+    from locomotor.sim import jit, loop
+
+    class Clock:
+        now = 50.0
+
+        def perf_counter(self):
+            return self.now
+
+    clock = Clock()
+    monkeypatch.setattr(loop, "time", clock)
+    monkeypatch.setattr(jit, "time", clock)
+    steps = loop.ClosedLoop._steps
+
+    def compile_then_step(self, *args):
+        with event.trigger_event("numba:compile", data={}):
+            clock.now += 7.0  # the controller's kernels, compiled in its first step
+        result = steps(self, *args)
+        clock.now += 2.0  # the loop's own time
+        return result
+
+    monkeypatch.setattr(loop.ClosedLoop, "_steps", compile_then_step)
+    out = tmp_path / "compiled"
+    code, _, _ = run_cli(capsys, "run", "hexapod-cpg-v1", "--out", str(out), "--no-progress",
+                         "--set", "duration=1.5", "--set", "warmup_s=0.5")
+    assert code == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["compile_seconds"] == pytest.approx(7.0)
+    assert metrics["wall_seconds"] == pytest.approx(2.0)
+    assert metrics["real_time_factor"] == pytest.approx(1.5 / 2.0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -375,9 +481,16 @@ def test_ctrl_c_exits_130_in_one_line_and_keeps_what_was_recorded(tmp_path, expe
     process = subprocess.Popen(
         [sys.executable, "-c", start, "run", experiment_id, "--out", "run", "--set",
          "duration=600", "--set", "warmup_s=0"],
-        cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+        cwd=tmp_path, stderr=subprocess.PIPE, text=True,
+        # A shell without job control starts background jobs with SIGINT ignored, and a
+        # child inherits that: restore the default so that Python turns it into Ctrl-C.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
-        progress = process.stderr.readline()  # the first progress line: it is simulating
+        # Lines before the first progress line (e.g. what is being compiled) are skipped:
+        # once the progress line comes, it is simulating.
+        progress = process.stderr.readline()
+        while progress and "s simulated" not in progress:
+            progress = process.stderr.readline()
         process.send_signal(signal.SIGINT)
         rest = process.stderr.read()
         code = process.wait(timeout=120)
@@ -416,10 +529,11 @@ def test_progress_off_a_terminal_is_a_line_every_few_seconds(monkeypatch, capsys
             clock.now += 0.25
             bar.update(100)
     lines = capsys.readouterr().err.splitlines()
-    # Quiet for the first 2 s, then a line every 5 s (at most 10 s apart), and the end.
-    assert output.ProgressBar.LINE_EVERY_S <= 10
+    # Quiet for the first 2 s, then a line every 4 s (a user sees one at least every 5 s),
+    # and the end.
+    assert output.ProgressBar.LINE_EVERY_S < 5
     assert lines == [f"hexapod-cpg-v1: {done:.1f} / 10.0 s simulated ({10 * done:.0f}%)"
-                     for done in (0.8, 2.8, 4.8, 6.8, 8.8, 10.0)]
+                     for done in (0.8, 2.4, 4.0, 5.6, 7.2, 8.8, 10.0)]
 
 
 def test_progress_without_seconds_counts_units_and_a_short_run_is_quiet(monkeypatch, capsys):
@@ -455,7 +569,8 @@ def test_an_empty_out_is_refused_not_taken_for_the_current_folder(tmp_path):
 
 
 @pytest.mark.parametrize("experiment_id, minimum", [("hexapod-cpg-v1", "0.002"),
-                                                    ("sns-walk-v1", "0.02")])
+                                                    ("sns-walk-v1", "0.02"),
+                                                    ("walknet-v1", "0.002")])
 def test_a_duration_shorter_than_a_recording_interval_is_refused(tmp_path, experiment_id,
                                                                  minimum):
     code, _, stderr = locomotor(tmp_path, "run", experiment_id, "--out", "run", "--set",
@@ -472,6 +587,23 @@ def test_a_recording_too_large_for_the_memory_is_refused_up_front(tmp_path):
     assert code == 2
     line = error_line(stderr)
     assert "duration = 1000000.0" in line and "would need 346 GiB" in line
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("settings, name", [
+    (["duration=1e6"], "duration"),
+    (["sensors=virtual", "learn_s=1e6"], "learn_s"),  # the walk the virtual sensors learn from
+])
+def test_a_walknet_recording_too_large_for_the_memory_is_refused_up_front(tmp_path, settings,
+                                                                          name):
+    sets = [arg for setting in settings for arg in ("--set", setting)]
+    code, _, stderr = locomotor(tmp_path, "run", "walknet-v1", "--out", "run", *sets,
+                                "--no-progress")
+    assert code == 2
+    line = error_line(stderr)
+    # 1e6 s at record_dt = 2 ms: 5e8 samples, refused before anything is allocated.
+    assert f"{name} = 1000000.0" in line and "500000001 samples" in line
+    assert "would need 323 GiB" in line
     assert not (tmp_path / "run").exists()
 
 

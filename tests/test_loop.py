@@ -417,3 +417,100 @@ def test_a_recording_larger_than_the_memory_is_refused_before_it_is_allocated(fl
     # 1e6 s recorded every 5 ms: 2e8 samples of ~570 bytes, above 100 GiB.
     with pytest.raises(ValueError, match=r"duration = 1000000.0: .* would need 1\d\d GiB"):
         _loop(fly, HoldController()).check_run(1e6)
+
+
+# --- compile time ---------------------------------------------------------------------------
+
+
+class FakeClock:
+    """A ``time`` module whose ``perf_counter`` advances only when told to."""
+
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def perf_counter(self) -> float:
+        return self.now
+
+
+class CompilingController(HoldController):
+    """Advances a fake clock by ``step_s`` a step; its first step "compiles" for ``compile_s``.
+
+    The compilation is a real ``numba:compile`` event, as numba's dispatcher sends it.
+    """
+
+    def __init__(self, clock: FakeClock, step_s: float, compile_s: float) -> None:
+        super().__init__()
+        self.clock, self.step_s, self.compile_s = clock, step_s, compile_s
+        self.compiled = False
+
+    def step(self, observation, dt: float) -> np.ndarray:
+        from numba.core import event
+
+        if not self.compiled:
+            self.compiled = True
+            with event.trigger_event("numba:compile", data={}):
+                with event.trigger_event("numba:compile", data={}):  # a kernel it calls
+                    self.clock.now += self.compile_s
+        self.clock.now += self.step_s
+        return super().step(observation, dt)
+
+
+def test_wall_seconds_and_real_time_factor_leave_compilation_out(fly, monkeypatch):
+    from locomotor.sim import jit, loop
+
+    clock = FakeClock()
+    monkeypatch.setattr(loop, "time", clock)
+    monkeypatch.setattr(jit, "time", clock)
+    controller = CompilingController(clock, step_s=0.01, compile_s=7.0)
+    result = _loop(fly, controller).run(0.05, np.random.default_rng(0))
+    # 50 control steps of 10 ms of the loop's own time; the 7 s compilation apart.
+    assert result.compile_seconds == pytest.approx(7.0)
+    assert result.wall_seconds == pytest.approx(50 * 0.01)
+    assert result.real_time_factor == pytest.approx(0.05 / 0.5)
+    # A second run loads what was compiled: nothing is left out of it.
+    again = _loop(fly, CompilingController(clock, step_s=0.01, compile_s=0.0)).run(
+        0.05, np.random.default_rng(0))
+    assert again.compile_seconds == 0.0 and again.wall_seconds == pytest.approx(0.5)
+
+
+def test_the_first_compilation_says_what_it_compiles_and_that_it_goes_on(monkeypatch):
+    import io
+    import time
+    import types
+
+    from numba.core import event
+
+    from locomotor.sim import jit
+
+    stream = io.StringIO()
+    monkeypatch.setattr(jit._CLOCK, "announced", set())
+    monkeypatch.setattr(jit, "BEAT_S", 0.05)
+    jit.announce_compiles(stream)
+    kernel = types.SimpleNamespace(py_func=types.SimpleNamespace(__module__="tests.kernels"))
+    try:
+        for _ in range(2):  # a second compilation of the same module's kernels: no new line
+            with event.trigger_event("numba:compile", data={"dispatcher": kernel}):
+                time.sleep(0.18)
+    finally:
+        jit.announce_compiles(None)
+    lines = stream.getvalue().splitlines()
+    assert lines[0].startswith("locomotor: compiling the kernels of tests.kernels (once per "
+                               "install")
+    beats = [line for line in lines[1:] if line.startswith("locomotor: still compiling "
+                                                           "tests.kernels")]
+    assert len(beats) >= 4 and len(lines) == 1 + len(beats)  # ~3 per 0.18 s compilation
+
+
+def test_compilation_is_silent_unless_announced():
+    import contextlib
+    import io
+
+    from numba.core import event
+
+    from locomotor.sim import jit
+
+    stream = io.StringIO()
+    jit.announce_compiles(None)
+    with contextlib.redirect_stderr(stream), event.trigger_event("numba:compile", data={}):
+        pass
+    assert stream.getvalue() == ""

@@ -31,7 +31,8 @@ def registered():
 
 
 def without_wall_clock(metrics):
-    return {key: value for key, value in metrics.items() if key != "wall_seconds"}
+    return {key: value for key, value in metrics.items()
+            if key not in ("wall_seconds", "compile_seconds")}
 
 
 def test_paper_settings_are_the_defaults():

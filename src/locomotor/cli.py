@@ -67,7 +67,10 @@ def _parser() -> argparse.ArgumentParser:
                      "(default 0)")
     run.add_argument("--overwrite", action="store_true",
                      help="replace the files of an earlier run in --out (only those)")
-    run.add_argument("--video", action="store_true", help="also write video.mp4")
+    run.add_argument("--video", action="store_true",
+                     help="also write video.mp4 (quick to render: no shadows or reflections)")
+    run.add_argument("--video-full", action="store_true",
+                     help="--video with shadows and reflections (about 5x slower to render)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     show = commands.add_parser("show", help="print an experiment's default config")
     show.add_argument("id")
@@ -75,7 +78,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 # Long or redundant entries stay in metrics.json only.
-_NOT_IN_SUMMARY = {"sim_seconds", "wall_seconds", "body_length_m", "measured_from_s",
+_NOT_IN_SUMMARY = {"sim_seconds", "wall_seconds", "compile_seconds", "body_length_m",
+                   "measured_from_s",
                    "step_period_s", "max_legs_in_swing", "seed", "interrupted"}
 
 
@@ -196,6 +200,7 @@ def _run(experiment: Experiment, args: argparse.Namespace) -> int:
     from locomotor.experiments.config import apply_overrides
     from locomotor.experiments.output import check_out_dir, remove_files, watch_run
     from locomotor.experiments.registry import RunOptions, run_outputs
+    from locomotor.sim.jit import compiles_announced
     from locomotor.sim.loop import keep_on_interrupt
 
     out_dir = args.out if args.out is not None else Path("runs") / experiment.id
@@ -203,8 +208,8 @@ def _run(experiment: Experiment, args: argparse.Namespace) -> int:
         _check_seed(args.seed)
         config = apply_overrides(experiment.default_config, args.overrides, experiment.id)
         earlier = check_out_dir(out_dir, args.overwrite, run_outputs(), experiment.resumes_from)
-        options = RunOptions(out_dir=out_dir, seed=args.seed, video=args.video,
-                             progress=not args.no_progress)
+        options = RunOptions(out_dir=out_dir, seed=args.seed, video=args.video or args.video_full,
+                             video_full=args.video_full, progress=not args.no_progress)
     except ConfigError as error:
         return _fail(str(error))
     except Exception as error:  # a check that failed for another reason than the input
@@ -213,7 +218,10 @@ def _run(experiment: Experiment, args: argparse.Namespace) -> int:
     # an experiment that resumes reads its folder before that, so they go first.
     clear_first = experiment.resumes_from is not None
     before_start = None if clear_first else lambda: remove_files(out_dir, earlier)
-    with watch_run(before_start, label=experiment.id) as watch, keep_on_interrupt() as stop:
+    watching = watch_run(before_start, label=experiment.id, progress=options.progress)
+    # A first run compiles for tens of seconds: it says so, where progress is shown.
+    announcing = compiles_announced(sys.stderr if options.progress else None)
+    with watching as watch, keep_on_interrupt() as stop, announcing:
         try:
             if clear_first:
                 remove_files(out_dir, earlier)

@@ -379,14 +379,14 @@ def run(config: HexapodCpgConfig, options: RunOptions) -> dict[str, Any]:
     Writes ``config.json`` (the resolved config), ``model.xml``, ``metrics.json``,
     ``timeseries.npz``, PNG plots and, with ``options.video``, ``video.mp4``.
     """
-    from locomotor.experiments.output import ProgressBar, attach_video, finish_run
+    from locomotor.experiments.output import ProgressBar, attach_video, finish_run, stage
 
     prepared = prepare(config)  # every check happens here, before anything is written
     check_cpg_stays_finite(prepared, options.seed)
     out_dir = start_run(options.out_dir, prepared.config, options.seed)
     (out_dir / "model.xml").write_text(prepared.hexapod.xml)
     video, on_sample, notes = attach_video(prepared.hexapod.model, prepared.config.video_fps,
-                                           options.video)
+                                           options.video, full=options.video_full)
     rates = prepared.config.rates()
     n_steps = rates.control_steps(prepared.config.duration)
     with ProgressBar(n_steps, enabled=options.progress, step_s=rates.control_dt) as bar:
@@ -396,5 +396,6 @@ def run(config: HexapodCpgConfig, options: RunOptions) -> dict[str, Any]:
         )
     result.recording.save(str(out_dir / "timeseries.npz"))
     metrics = gait_metrics(prepared, result)
-    write_plots(prepared, result, out_dir)
+    with stage("writing the plots"):
+        write_plots(prepared, result, out_dir)
     return finish_run(out_dir, metrics, video, notes)

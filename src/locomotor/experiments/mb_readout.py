@@ -53,6 +53,7 @@ from locomotor.neural.reservoir import (
     ReservoirTrace,
     build_reservoir,
 )
+from locomotor.sim.jit import compile_seconds
 
 __all__ = [
     "MbReadoutConfig",
@@ -393,7 +394,7 @@ def compute(prepared: PreparedRun) -> MbReadoutResult:
     Returns:
         The result.
     """
-    start = time.perf_counter()
+    compiled_before, start = compile_seconds(), time.perf_counter()
     config, reservoir = prepared.config, prepared.reservoir
     n_steps = config.window_steps
 
@@ -427,7 +428,9 @@ def compute(prepared: PreparedRun) -> MbReadoutResult:
         tuple(config.pair_targets),  # type: ignore[arg-type]
         config.interpolation_tolerance,
     )
-    wall_seconds = time.perf_counter() - start
+    # A first run's numba compilation is an install's cost: reported apart.
+    compiled = compile_seconds() - compiled_before
+    wall_seconds = time.perf_counter() - start - compiled
 
     def mse(output: np.ndarray, target: np.ndarray) -> float:
         return float(np.mean((output - target) ** 2))
@@ -480,6 +483,7 @@ def compute(prepared: PreparedRun) -> MbReadoutResult:
         },
         "window_ms": n_steps * config.dt_ms,
         "wall_seconds": wall_seconds,
+        "compile_seconds": compiled,
     }
     return MbReadoutResult(
         metrics=metrics,

@@ -17,13 +17,14 @@ import tempfile
 import time
 from collections.abc import Callable, Collection, Iterator
 from contextvars import ContextVar
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
 
 import mujoco
 
 from locomotor.experiments.config import ConfigError
+from locomotor.sim.jit import compile_seconds, heartbeat
 from locomotor.sim.loop import interrupted
 from locomotor.sim.video import VideoRecorder, VideoUnavailable
 
@@ -41,11 +42,15 @@ class RunWatch:
         folder: The run's folder once :func:`start_run` made it; None while the run has
             not started, so nothing of it is written.
         label: What progress lines name the run by (the experiment id), or None.
+        compiled_before: The process's numba compile seconds when the watch began.
+        progress: Whether :func:`stage` lines are shown (the command's progress).
     """
 
     before_start: Callable[[], None] | None = None
     folder: Path | None = None
     label: str | None = None
+    compiled_before: float = field(default_factory=compile_seconds)
+    progress: bool = False
 
 
 _WATCH: ContextVar[RunWatch | None] = ContextVar("locomotor_run_watch", default=None)
@@ -53,14 +58,15 @@ _WATCH: ContextVar[RunWatch | None] = ContextVar("locomotor_run_watch", default=
 
 @contextlib.contextmanager
 def watch_run(before_start: Callable[[], None] | None = None,
-              label: str | None = None) -> Iterator[RunWatch]:
+              label: str | None = None, progress: bool = False) -> Iterator[RunWatch]:
     """Within the block, :func:`start_run` reports to the watch it yields.
 
     Args:
         before_start: See :attr:`RunWatch.before_start`.
         label: See :attr:`RunWatch.label`.
+        progress: See :attr:`RunWatch.progress`.
     """
-    watch = RunWatch(before_start, label=label)
+    watch = RunWatch(before_start, label=label, progress=progress)
     token = _WATCH.set(watch)
     try:
         yield watch
@@ -86,8 +92,8 @@ class ProgressBar:
     DELAY_S = 2.0
     """Seconds before anything is shown: a short run stays quiet."""
 
-    LINE_EVERY_S = 5.0
-    """Seconds between lines off a terminal (well within the 10 s a log may stay silent)."""
+    LINE_EVERY_S = 4.0
+    """Seconds between lines off a terminal (a user sees one at least every 5 s)."""
 
     def __init__(self, total: int, enabled: bool = True, unit: str = "step",
                  step_s: float | None = None, label: str | None = None) -> None:
@@ -106,7 +112,7 @@ class ProgressBar:
         else:
             self._lines = True
             self._next_line = time.monotonic() + self.DELAY_S
-            self._printed: int | None = None  # the count of the last line
+            self._printed: str | None = None  # the last line
 
     def update(self, count: int) -> None:
         """Advance by ``count`` units."""
@@ -131,8 +137,8 @@ class ProgressBar:
         return f"{self.label}: {text}" if self.label else text
 
     def _print_line(self) -> None:
-        print(self.line(), file=sys.stderr, flush=True)
-        self._printed = self.count
+        self._printed = self.line()
+        print(self._printed, file=sys.stderr, flush=True)
 
     def __enter__(self) -> ProgressBar:
         return self
@@ -141,15 +147,40 @@ class ProgressBar:
                  traceback: TracebackType | None) -> None:
         if self._bar is not None:
             self._bar.close()
-        elif (self._lines and self._printed not in (None, self.count) and kind is None
+        elif (self._lines and self._printed not in (None, self.line()) and kind is None
               and not interrupted()):
             self._print_line()  # a log that showed progress also shows the end
 
 
+@contextlib.contextmanager
+def stage(text: str) -> Iterator[None]:
+    """Name on stderr a stage of seconds after the simulation (plots, video) while it runs.
+
+    The line comes at the start, and again every :data:`~locomotor.sim.jit.BEAT_S`
+    seconds while the stage lasts, so that the command is never silent for long. Shown
+    only inside a :func:`watch_run` with progress on (a library call stays quiet), and
+    not after Ctrl-C: an interrupted run ends with the one line that says so.
+    """
+    watch = _WATCH.get()
+    if watch is None or not watch.progress or interrupted():
+        yield
+        return
+    prefix = f"{watch.label}: " if watch.label else ""
+    print(f"{prefix}{text}", file=sys.stderr, flush=True)
+    with heartbeat(sys.stderr, lambda elapsed: f"{prefix}{text} ({elapsed:.0f} s)"):
+        yield
+
+
 def attach_video(
-    model: mujoco.MjModel, fps: float, wanted: bool
+    model: mujoco.MjModel, fps: float, wanted: bool, full: bool = False
 ) -> tuple[VideoRecorder | None, Callable[[mujoco.MjData], None] | None, list[str]]:
     """A video recorder and its per-sample hook, or None and a note saying why not.
+
+    Args:
+        model: Compiled model.
+        fps: Frames per simulated second.
+        wanted: False records nothing.
+        full: Shadows and reflections (``--video-full``); see :class:`VideoRecorder`.
 
     Returns:
         ``(recorder, on_sample, notes)``; without a GL backend the recorder is
@@ -158,7 +189,7 @@ def attach_video(
     if not wanted:
         return None, None, []
     try:
-        recorder = VideoRecorder(model, fps)
+        recorder = VideoRecorder(model, fps, full=full)
     except VideoUnavailable as error:
         message = f"video not written: {error}"
         print(f"locomotor: {message}", file=sys.stderr)
@@ -173,11 +204,17 @@ def finish_run(
 
     ``metrics["interrupted"]`` says whether Ctrl-C stopped the run (see
     :func:`~locomotor.sim.loop.keep_on_interrupt`): its metrics are then those of the
-    part that was recorded.
+    part that was recorded. ``metrics["compile_seconds"]``, unless the run set it, is the
+    numba compile time since the :func:`watch_run` around the run began (without one,
+    since the process began): ``wall_seconds`` and ``real_time_factor`` leave it out.
     """
     if video is not None:
-        video.write(out_dir / "video.mp4")
+        with stage(f"writing video.mp4 ({len(video.frames)} frames)"):
+            video.write(out_dir / "video.mp4")
         video.close()
+    watch = _WATCH.get()
+    metrics.setdefault("compile_seconds",
+                       compile_seconds() - (watch.compiled_before if watch is not None else 0.0))
     metrics["interrupted"] = interrupted()
     metrics["notes"] = notes
     (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")

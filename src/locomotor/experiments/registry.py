@@ -18,12 +18,15 @@ class RunOptions:
         out_dir: Folder the run writes to (created by the run).
         seed: Seed of every random number the run draws.
         video: Whether to render ``video.mp4``.
+        video_full: Whether that video has shadows and reflections (about 5x slower to
+            render in software than the default).
         progress: Whether to show a progress bar on long runs.
     """
 
     out_dir: Path
     seed: int = 0
     video: bool = False
+    video_full: bool = False
     progress: bool = True
 
     def __post_init__(self) -> None:

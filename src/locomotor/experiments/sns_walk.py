@@ -260,7 +260,7 @@ def run(config: SnsWalkConfig, options: RunOptions) -> dict[str, Any]:
 
     Writes config.json, model.xml, wiring.txt, metrics.json, timeseries.npz and the PNGs.
     """
-    from locomotor.experiments.output import ProgressBar, attach_video, finish_run
+    from locomotor.experiments.output import ProgressBar, attach_video, finish_run, stage
 
     prepared = prepare(config)
     out_dir = start_run(options.out_dir, config, options.seed)
@@ -268,7 +268,8 @@ def run(config: SnsWalkConfig, options: RunOptions) -> dict[str, Any]:
     # The network as a wiring diagram: every synapse and what it computes.
     wired = prepared.walker.wired
     (out_dir / "wiring.txt").write_text("\n".join(wired.wiring) + "\n")
-    video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video)
+    video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video,
+                                           full=options.video_full)
     rates = config.rates()
     with ProgressBar(rates.control_steps(config.duration), enabled=options.progress,
                      step_s=rates.control_dt) as bar:
@@ -276,5 +277,6 @@ def run(config: SnsWalkConfig, options: RunOptions) -> dict[str, Any]:
                                    progress=bar.update, on_sample=on_sample)
     result.recording.save(str(out_dir / "timeseries.npz"))
     metrics = walk_metrics(prepared, result)
-    write_plots(prepared, result, out_dir)
+    with stage("writing the plots"):
+        write_plots(prepared, result, out_dir)
     return finish_run(out_dir, metrics, video, notes)

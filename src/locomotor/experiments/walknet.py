@@ -180,7 +180,12 @@ def _world(config: WalknetConfig, body_length: float) -> World:
 
 
 def prepare(config: WalknetConfig, hexapod: HexapodModel | None = None) -> PreparedWalknet:
-    """Build the model (unless given), the controller and the loop."""
+    """Build the model (unless given), the controller and the loop.
+
+    Raises:
+        ConfigError: ``duration`` (or, with virtual sensors, ``learn_s``) is shorter than
+            one recording interval, or its recording would not fit in memory.
+    """
     spec = fly()
     if hexapod is None:
         hexapod = build_hexapod_model(spec, _world(config, spec.body_length), config.physics_dt)
@@ -206,6 +211,16 @@ def prepare(config: WalknetConfig, hexapod: HexapodModel | None = None) -> Prepa
         )
     loop = hexapod_loop(hexapod, config.rates(), controller,
                         contact_threshold_bw=config.contact_threshold_bw, perturbation=pushes)
+    # A duration shorter than one sample, or a recording too large for the memory, is
+    # refused here, before anything is written (the virtual sensors' learning walk too).
+    walks = {"duration": config.duration}
+    if config.sensors is Sensors.VIRTUAL:
+        walks["learn_s"] = config.learn_s
+    for name, seconds in walks.items():
+        try:
+            loop.check_run(seconds)
+        except ValueError as error:
+            raise ConfigError(str(error).replace("duration = ", f"{name} = ", 1)) from None
     return PreparedWalknet(config=config, hexapod=hexapod, controller=controller, loop=loop)
 
 
@@ -453,7 +468,8 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
     prepared = prepare(config)  # every check happens here, before anything is written
     out_dir = start_run(options.out_dir, config, options.seed)
     (out_dir / "model.xml").write_text(prepared.hexapod.xml)
-    video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video)
+    video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video,
+                                           full=options.video_full)
     learning = None
     total = config.duration + (config.learn_s if config.sensors is Sensors.VIRTUAL else 0.0)
     with ProgressBar(config.rates().control_steps(total), enabled=options.progress,
@@ -490,7 +506,7 @@ def _finish(
     out_dir: Path, video: Any, notes: list[str],
 ) -> dict[str, Any]:
     """Write the recording, event log, plots and metrics of the run's last walk."""
-    from locomotor.experiments.output import finish_run
+    from locomotor.experiments.output import finish_run, stage
 
     config = prepared.config
     result.recording.save(str(out_dir / "timeseries.npz"))
@@ -505,7 +521,8 @@ def _finish(
             )
     (out_dir / "events.json").write_text(json.dumps(
         [[round(t, 9), leg, code] for t, leg, code in prepared.controller.events]) + "\n")
-    write_plots(prepared, result, out_dir)
+    with stage("writing the plots"):
+        write_plots(prepared, result, out_dir)
     return finish_run(out_dir, metrics, video, notes)
 
 

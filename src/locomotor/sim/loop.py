@@ -15,6 +15,7 @@ import numpy as np
 from locomotor.bodies.mjcf import Units
 from locomotor.sim.controller import Controller
 from locomotor.sim.index import LeggedIndex
+from locomotor.sim.jit import compile_seconds
 from locomotor.sim.model import HexapodModel
 from locomotor.sim.observation import SensorReader
 from locomotor.sim.perturbation import Perturbation
@@ -136,9 +137,11 @@ class RunResult:
     Attributes:
         recording: Time series up to the end, or up to the instability or interruption.
         sim_seconds: Simulated time, s.
-        wall_seconds: Wall-clock time of the loop, s.
+        wall_seconds: Wall-clock time of the loop, s, less the numba compilation in it.
         unstable: The instability that stopped the run, or None.
         interrupted: Whether Ctrl-C stopped the run (see :func:`keep_on_interrupt`).
+        compile_seconds: Wall-clock time the loop spent compiling numba kernels, s
+            (a first run after an install; later runs load them from the disk cache).
     """
 
     recording: Recording
@@ -146,10 +149,11 @@ class RunResult:
     wall_seconds: float
     unstable: SimulationUnstable | None
     interrupted: bool = False
+    compile_seconds: float = 0.0
 
     @property
     def real_time_factor(self) -> float:
-        """Simulated seconds per wall-clock second."""
+        """Simulated seconds per wall-clock second of the loop, compilation left out."""
         return self.sim_seconds / self.wall_seconds if self.wall_seconds > 0 else math.inf
 
 
@@ -236,6 +240,7 @@ class ClosedLoop:
         if interruption is not None and interruption.time is not None:
             raise KeyboardInterrupt  # an earlier part of the job was interrupted
         self.reset(rng)
+        compiled_before = compile_seconds()
         started = time.perf_counter()
         try:
             unstable = self._steps(n_steps, recorder, progress, on_sample)
@@ -249,8 +254,13 @@ class ClosedLoop:
                 recorder.record(self.reader.read(self.data),
                                 self.data.ctrl[self.index.actuator], self.controller.signals())
         wall = time.perf_counter() - started
-        return RunResult(recorder.result(), float(self.data.time), wall, unstable,
-                         interrupted=interruption is not None and interruption.time is not None)
+        # A first run compiles the controller's kernels in its first step: that is an
+        # install's cost, not the loop's, so it is reported apart.
+        compiled = compile_seconds() - compiled_before
+        return RunResult(recorder.result(), float(self.data.time), max(0.0, wall - compiled),
+                         unstable,
+                         interrupted=interruption is not None and interruption.time is not None,
+                         compile_seconds=compiled)
 
     def check_run(self, duration: float) -> RecordingShape:
         """Refuse a run its recording cannot hold; the shape of that recording.

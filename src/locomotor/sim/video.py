@@ -27,6 +27,8 @@ class VideoRecorder:
         width: Frame width, pixels (at most the model's offscreen width).
         height: Frame height, pixels.
         camera: Camera name.
+        full: Shadows and reflections on. Off by default: they make a frame about 5x
+            slower to render in software (0.20 s against 0.04 s at 480x360 on 2 cores).
 
     Raises:
         VideoUnavailable: When no GL context can be made; the message says how to get one.
@@ -34,7 +36,7 @@ class VideoRecorder:
 
     def __init__(
         self, model: mujoco.MjModel, fps: float, width: int = 480, height: int = 360,
-        camera: str = "side",
+        camera: str = "side", full: bool = False,
     ) -> None:
         if not fps > 0:
             raise ValueError(f"video fps = {fps!r}: expected > 0")
@@ -42,6 +44,9 @@ class VideoRecorder:
             self._renderer = mujoco.Renderer(model, height, width)
         except Exception as error:  # noqa: BLE001 - GL failures come as many types
             raise VideoUnavailable(f"{GL_HELP} ({type(error).__name__}: {error})") from None
+        flags = self._renderer.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = full
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = full
         self._scene_option = mujoco.MjvOption()
         self.camera = camera
         self.fps = fps
