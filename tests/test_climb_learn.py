@@ -13,7 +13,6 @@ import pytest
 
 from locomotor.experiments import climb_learn
 from locomotor.experiments.config import ConfigError
-from locomotor.experiments.output import ProgressBar
 from locomotor.experiments.registry import RunOptions
 from locomotor.learn.campaign import best_climb, read_log
 
@@ -23,35 +22,6 @@ SHORT = {"trials": 3, "max_events": 3, "attempt_cycles": 2.0}
 
 def _log(folder):
     return [json.loads(line) for line in (folder / "trials.jsonl").read_text().splitlines()]
-
-
-LOG_SILENCE_S = 10.0  # the longest a log may go without a progress line
-
-
-class Updates(list):
-    """The (time, line) of each progress update."""
-
-    line_every: float
-
-
-@pytest.fixture
-def progress(monkeypatch):
-    """Every progress update as (time, its line); off a terminal each one prints its line.
-
-    ``line_every`` is the bar's interval between lines off a terminal, before it is set to 0.
-    """
-    updates = Updates()
-    updates.line_every = getattr(ProgressBar, "LINE_EVERY_S", LOG_SILENCE_S)
-    update = ProgressBar.update
-
-    def recorded(bar, count):
-        update(bar, count)
-        updates.append((time.monotonic(), bar.line()))
-
-    monkeypatch.setattr(ProgressBar, "DELAY_S", 0.0, raising=False)
-    monkeypatch.setattr(ProgressBar, "LINE_EVERY_S", 0.0, raising=False)
-    monkeypatch.setattr(ProgressBar, "update", recorded)
-    return updates
 
 
 def _cli(*args):

@@ -6,14 +6,12 @@ import gzip
 import json
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 
 from locomotor.experiments import climb_test
 from locomotor.experiments.config import ConfigError
-from locomotor.experiments.output import ProgressBar
 from locomotor.experiments.registry import RunOptions
 from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase
 from locomotor.learn.memory import ClimbExample, load_memory, train_memory
@@ -32,35 +30,6 @@ def _clipped(example):
                                                                  strict=True)])
 
 
-LOG_SILENCE_S = 10.0  # the longest a log may go without a progress line
-
-
-class Updates(list):
-    """The (time, line) of each progress update."""
-
-    line_every: float
-
-
-@pytest.fixture
-def progress(monkeypatch):
-    """Every progress update as (time, its line); off a terminal each one prints its line.
-
-    ``line_every`` is the bar's interval between lines off a terminal, before it is set to 0.
-    """
-    updates = Updates()
-    updates.line_every = getattr(ProgressBar, "LINE_EVERY_S", LOG_SILENCE_S)
-    update = ProgressBar.update
-
-    def recorded(bar, count):
-        update(bar, count)
-        updates.append((time.monotonic(), bar.line()))
-
-    monkeypatch.setattr(ProgressBar, "DELAY_S", 0.0, raising=False)
-    monkeypatch.setattr(ProgressBar, "LINE_EVERY_S", 0.0, raising=False)
-    monkeypatch.setattr(ProgressBar, "update", recorded)
-    return updates
-
-
 def _counts_trials(progress, trials):
     """The lines count trials done up to all of them, and go on while a trial runs."""
     shown = [line for _, line in progress]
@@ -74,7 +43,7 @@ def _counts_trials(progress, trials):
     # one within line_every plus the longest gap between updates.
     times = [t for t, _ in progress]
     gap = max(b - a for a, b in zip(times, times[1:], strict=False))
-    assert gap + progress.line_every < LOG_SILENCE_S
+    assert gap + progress.line_every < progress.silence_limit_s
 
 
 @pytest.fixture(scope="module")
