@@ -22,6 +22,7 @@ from locomotor.neural.arena import (
     step_inplace,
 )
 from locomotor.neural.integrators import Integrator
+from locomotor.neural.validation import IntegrationDiverged
 
 TWO_PI = 2.0 * math.pi
 
@@ -315,7 +316,8 @@ def test_bad_state_and_integrator_raise():
     ):
         with pytest.raises(ValueError, match="^state: expected"):
             call()
-    with pytest.raises(ValueError, match="^state: expected the integration to stay finite"):
+    # A divergence is its own kind of ValueError, so that a closed loop can call it unstable.
+    with pytest.raises(IntegrationDiverged, match="^state: expected the integration to stay"):
         advance(params, np.full((4, 2), 1e300), 1e300, 5)
     with pytest.raises(ValueError, match="^integrator: expected"):
         step(params, np.ones((4, 2)), 0.01, "midpoint")

@@ -10,6 +10,7 @@ import pytest
 
 from locomotor.bodies.hexapod import preset
 from locomotor.bodies.legs import LEG_NAMES, joint_names
+from locomotor.neural.validation import IntegrationDiverged
 from locomotor.sim.loop import (
     ClosedLoop,
     SimulationUnstable,
@@ -514,3 +515,35 @@ def test_compilation_is_silent_unless_announced():
     with contextlib.redirect_stderr(stream), event.trigger_event("numba:compile", data={}):
         pass
     assert stream.getvalue() == ""
+
+
+class DivergesAt(SineController):
+    """Its network's integration diverges (IntegrationDiverged) in its step at ``t0``."""
+
+    def __init__(self, t0: float) -> None:
+        super().__init__()
+        self.t0 = t0
+
+    def step(self, observation, dt: float) -> np.ndarray:
+        if observation.time >= self.t0 - 1e-12:
+            raise IntegrationDiverged("state: expected the integration to stay finite")
+        return super().step(observation, dt)
+
+
+def test_a_controller_network_that_diverges_makes_the_run_unstable(fly):
+    result = _loop(fly, DivergesAt(0.05)).run(0.2, np.random.default_rng(0))
+    unstable = result.unstable
+    assert isinstance(unstable, SimulationUnstable)
+    assert unstable.time == pytest.approx(0.05)
+    assert unstable.reason.startswith("controller: state: expected the integration")
+    # What was recorded before it is kept.
+    np.testing.assert_allclose(result.recording.time, np.arange(10) * RECORD_DT, atol=1e-9)
+
+
+def test_a_controller_error_that_is_not_a_divergence_is_not_called_unstable(fly):
+    class Broken(SineController):
+        def step(self, observation, dt):
+            raise ValueError("a bug, not an instability")
+
+    with pytest.raises(ValueError, match="a bug"):
+        _loop(fly, Broken()).run(0.1, np.random.default_rng(0))

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from locomotor.neural import matsuoka as m
+from locomotor.neural.validation import IntegrationDiverged
 
 DT = 1e-3
 
@@ -288,5 +289,5 @@ def test_bad_stepping_arguments_name_the_field():
         m.leg_generators(2, coupling=np.eye(2))
     with pytest.raises(ValueError, match=r"^w: expected"):
         m.oscillation_condition(np.nan, 2.5, 0.05, 0.6)
-    with pytest.raises(ValueError, match=r"^state: expected the integration to stay finite"):
+    with pytest.raises(IntegrationDiverged, match=r"^state: expected the integration to stay"):
         m.advance(m.two_unit_generator(tonic=1e300), state, None, 1.0, 50, "euler")

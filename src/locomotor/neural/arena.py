@@ -45,6 +45,7 @@ import numpy.typing as npt
 
 from locomotor.neural.integrators import Integrator
 from locomotor.neural.validation import (
+    IntegrationDiverged,
     coerce_fields,
     count,
     finite_float,
@@ -588,7 +589,7 @@ def _as_batch(params: ArenaNetworkParams, state: np.ndarray, name: str = "state"
 def _raise_non_finite(status: int, name: str = "state") -> None:
     if status == 0:
         raise ValueError(f"{name}: expected finite values, got NaN or inf")
-    raise ValueError(
+    raise IntegrationDiverged(
         f"{name}: expected the integration to stay finite, got NaN or inf after "
         f"{status} step(s) (dt too large?)"
     )

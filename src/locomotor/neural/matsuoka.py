@@ -68,6 +68,7 @@ import numpy.typing as npt
 
 from locomotor.neural.integrators import Integrator
 from locomotor.neural.validation import (
+    IntegrationDiverged,
     count,
     finite_float,
     float_array,
@@ -572,7 +573,7 @@ def _drive(params: MatsuokaParams, inputs: npt.ArrayLike | None, n_batch: int) -
 def _raise_non_finite(status: int) -> None:
     if status == 0:
         raise ValueError("state: expected finite values, got NaN or inf")
-    raise ValueError(
+    raise IntegrationDiverged(
         f"state: expected the integration to stay finite, got NaN or inf after {status} "
         "step(s) (dt too large?)"
     )

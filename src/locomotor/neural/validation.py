@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "IntegrationDiverged",
     "broadcast_finite",
     "broadcasts_to",
     "coerce_fields",
@@ -52,6 +53,14 @@ _FINITE = "a finite real number"
 _POSITIVE = "a finite number > 0"
 _NON_NEGATIVE = "a finite number >= 0"
 _PROBABILITY = "a probability in [0, 1]"
+
+
+class IntegrationDiverged(ValueError):
+    """A network's integration left the finite numbers during a run (step too large?).
+
+    A ValueError, as before, for callers that check a configuration by running it; a
+    closed loop reports it as an unstable run, with the time it happened.
+    """
 
 
 def _invalid(name: str, expected: str, value: object) -> ValueError:

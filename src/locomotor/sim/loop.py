@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from locomotor.bodies.mjcf import Units
+from locomotor.neural.validation import IntegrationDiverged
 from locomotor.sim.controller import Controller
 from locomotor.sim.index import LeggedIndex
 from locomotor.sim.jit import compile_seconds
@@ -297,7 +298,11 @@ class ClosedLoop:
         command = np.zeros(len(actuator))
         for step in range(n_steps):
             obs = reader.read(data)
-            command = controller.step(obs, control_dt)
+            try:
+                command = controller.step(obs, control_dt)
+            except IntegrationDiverged as error:
+                # The controller's network blew up: as unstable as a body that does.
+                return SimulationUnstable(data.time, f"controller: {error}")
             if step % record_every == 0:
                 recorder.record(obs, command, controller.signals())
                 if on_sample is not None:
