@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from locomotor.bodies.hexapod import drosophibot
+from locomotor.control.sns import ctr_reflex
 from locomotor.control.sns.ctr_reflex import fit_ctr_reflex, stance_strokes
 from locomotor.sim.kinematics import LegKinematics
 from locomotor.sim.model import build_hexapod_model
@@ -18,7 +19,7 @@ def robot():
 
 @pytest.fixture(scope="module")
 def reflex(robot):
-    return fit_ctr_reflex(robot)
+    return fit_ctr_reflex(robot, cache=False)  # the fit itself, not a cached copy
 
 
 def test_strokes_are_straight_lines_on_the_ground_through_the_resting_foot(robot):
@@ -65,3 +66,20 @@ def test_ctr_of_the_reflex(reflex):
 def test_bad_input_names_the_field(robot, kwargs, field):
     with pytest.raises(ValueError, match=field):
         fit_ctr_reflex(robot, **kwargs)
+
+
+def test_a_later_fit_reads_the_cached_one_bit_for_bit(robot, reflex, tmp_path, monkeypatch):
+    monkeypatch.setenv("LOCOMOTOR_CACHE_DIR", str(tmp_path))
+    fit_ctr_reflex(robot)  # computes and keeps it
+
+    def no_fitting(*args):
+        raise AssertionError("the fit ran again instead of being read from the cache")
+
+    monkeypatch.setattr(ctr_reflex, "_fit", no_fitting)
+    cached = fit_ctr_reflex(robot)
+    for field in ("offset", "k_thc", "k_fti", "r_squared", "penetration_rest",
+                  "penetration_reflex"):
+        assert getattr(cached, field).tobytes() == getattr(reflex, field).tobytes(), field
+    assert cached.n_strokes == reflex.n_strokes
+    with pytest.raises(AssertionError, match="ran again"):
+        fit_ctr_reflex(robot, n_samples=11)  # other arguments are another entry

@@ -22,10 +22,13 @@ drosophibot preset's legs reach sideways.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 
+from locomotor.cache import cached_arrays
+from locomotor.sim import kinematics as kinematics_module
 from locomotor.sim.kinematics import N_LEGS, LegKinematics
 from locomotor.sim.model import HexapodModel
 
@@ -103,8 +106,12 @@ def fit_ctr_reflex(
     n_amplitudes: int = 7,
     max_stride_bl: float = 0.2,
     n_samples: int = 21,
+    cache: bool = True,
 ) -> CtrReflex:
     """Fit every leg's planar CTr reflex from inverse kinematics and check it.
+
+    The fit takes a few seconds and depends only on the body and the arguments, so it is
+    kept on disk (:mod:`locomotor.cache`) and read back bit for bit by later runs.
 
     Args:
         hexapod: The compiled body (the thorax is held at its standing pose).
@@ -112,6 +119,7 @@ def fit_ctr_reflex(
         n_amplitudes: Stride lengths per direction (the paper: 7).
         max_stride_bl: Longest stride, body lengths.
         n_samples: Samples along each stroke.
+        cache: Whether to read and keep the fit in the on-disk cache.
 
     Returns:
         The reflex and its kinematic check.
@@ -127,6 +135,29 @@ def fit_ctr_reflex(
             raise ValueError(f"{name} = {value!r}: expected an integer >= {least}")
     if not (isinstance(max_stride_bl, int | float) and 0.0 < max_stride_bl <= 1.0):
         raise ValueError(f"max_stride_bl = {max_stride_bl!r}: expected body lengths in (0, 1]")
+    arguments = (n_directions, n_amplitudes, max_stride_bl, n_samples)
+    if cache:
+        code = (sys.modules[__name__], kinematics_module)
+        fields = cached_arrays("ctr_reflex", f"{arguments!r}\n{hexapod.xml}", code,
+                               lambda: _fit(hexapod, *arguments))
+    else:
+        fields = _fit(hexapod, *arguments)
+    return CtrReflex(
+        offset=fields["offset"],
+        k_thc=fields["k_thc"],
+        k_fti=fields["k_fti"],
+        r_squared=fields["r_squared"],
+        penetration_rest=fields["rest"],
+        penetration_reflex=fields["reflex"],
+        n_strokes=n_directions * n_amplitudes,
+    )
+
+
+def _fit(
+    hexapod: HexapodModel, n_directions: int, n_amplitudes: int, max_stride_bl: float,
+    n_samples: int,
+) -> dict[str, np.ndarray]:
+    """The fit's (6,) arrays by name: the plane, its R^2 and the two penetrations."""
     kinematics = LegKinematics(hexapod)
     spec = hexapod.spec
     fields = {name: np.zeros(N_LEGS) for name in
@@ -159,12 +190,4 @@ def fit_ctr_reflex(
                 pose[leg] = (angles[0], ctr_angle, angles[2])
                 depth = max(depth, ground - kinematics.feet(pose)[leg, 2])
             fields[key][leg] = depth / femur
-    return CtrReflex(
-        offset=fields["offset"],
-        k_thc=fields["k_thc"],
-        k_fti=fields["k_fti"],
-        r_squared=fields["r_squared"],
-        penetration_rest=fields["rest"],
-        penetration_reflex=fields["reflex"],
-        n_strokes=n_directions * n_amplitudes,
-    )
+    return fields
