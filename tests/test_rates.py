@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from locomotor.sim.rates import Rates
+from locomotor.sim.rates import Rates, neural_substeps
 
 
 @pytest.mark.parametrize(
@@ -115,3 +115,25 @@ def test_control_steps_refuses_bad_durations(duration):
     rates = Rates(1e-4, 1e-3, 1e-2)
     with pytest.raises(ValueError, match="duration"):
         rates.control_steps(duration)
+
+
+@pytest.mark.parametrize(("control_dt", "neural_dt_ms", "count"), [
+    (1e-3, 0.25, 4), (1e-2, 2.0, 5), (1e-3, 1.0, 1), (1e-2, 10.0 / 3.0, 3),
+])
+def test_the_neural_step_divides_the_control_step(control_dt, neural_dt_ms, count):
+    assert neural_substeps(control_dt, neural_dt_ms) == count
+    assert Rates(control_dt / 10, control_dt, control_dt).neural_substeps(neural_dt_ms) == count
+
+
+@pytest.mark.parametrize(("control_dt", "neural_dt_ms", "message"), [
+    # A 0.3 ms step in a 1 ms control step would advance the network 0.9 ms per 1 ms.
+    (1e-3, 0.3, r"neural_dt_ms = 0.3: expected a whole fraction of the control step, 1 ms "
+                r"\(the nearest are 0.25 and 0.333333 ms\)"),
+    (1e-3, 2.0, r"neural_dt_ms = 2.0: expected a whole fraction of the control step, 1 ms"),
+    (1e-3, 0.0, r"neural_dt_ms = 0.0: expected a finite number > 0 ms"),
+    (1e-3, float("nan"), r"neural_dt_ms = nan"),
+])
+def test_a_neural_step_that_does_not_divide_the_control_step_is_refused(
+        control_dt, neural_dt_ms, message):
+    with pytest.raises(ValueError, match=message):
+        neural_substeps(control_dt, neural_dt_ms)

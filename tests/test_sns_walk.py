@@ -10,12 +10,19 @@ import pytest
 from locomotor.analysis.gait import gait_summary
 from locomotor.bodies.hexapod import drosophibot
 from locomotor.experiments import sns_walk
-from locomotor.experiments.config import ConfigError
+from locomotor.experiments.config import ConfigError, apply_overrides
 from locomotor.experiments.registry import RunOptions
 
 
+def _config(**settings):
+    """A config from --set style overrides (short keys such as ``translation`` included)."""
+    settings = {"duration": 16.0, "warmup_s": 6.0, **settings}
+    overrides = [f"{key}={value}" for key, value in settings.items()]
+    return apply_overrides(sns_walk.SnsWalkConfig(), overrides, "sns-walk-v1")
+
+
 def _walk(**settings):
-    config = sns_walk.SnsWalkConfig(**{"duration": 16.0, "warmup_s": 6.0, **settings})
+    config = _config(**settings)
     prepared = sns_walk.prepare(config)
     result = prepared.loop.run(config.duration, np.random.default_rng(0))
     assert result.unstable is None
@@ -137,7 +144,32 @@ def test_a_curve_turns_the_way_the_rotation_command_says():
 ])
 def test_bad_commands_are_refused(settings, field):
     with pytest.raises(ConfigError, match=field):
-        sns_walk.SnsWalkConfig(**settings)
+        _config(**settings)
+
+
+def test_every_parameter_of_the_walker_is_a_dotted_key():
+    config = apply_overrides(sns_walk.SnsWalkConfig(), [
+        "walker.interface.strain_tau_s=0.25", "walker.rule1_g_us=2", "rates.record_dt=0.01",
+        "walker.neural_dt_ms=1",
+    ], "sns-walk-v1")
+    assert config.walker.interface.strain_tau_s == 0.25
+    assert config.walker.rule1_g_us == 2.0 and config.walker.neural_dt_ms == 1.0
+    assert config.rates.record_dt == 0.01
+    assert config.walker.interface.ctr_sweep_period_s == 0.25  # the rest as it was
+
+
+@pytest.mark.parametrize(("override", "message"), [
+    # A 3 ms neural step does not divide the 10 ms control step: refused, not rounded.
+    ("walker.neural_dt_ms=3", r"walker.neural_dt_ms = 3.0: expected a whole fraction of the "
+                              r"control step, 10 ms \(the nearest are 2.5 and 3.33333 ms\)"),
+    ("walker.interface.strain_tau_s=0", r"walker.interface.strain_tau_s = 0.0: expected a "
+                                        r"finite number > 0 s"),
+    ("rates.control_dt=0.0015", r"control_dt = 0.0015: expected a whole multiple of "
+                                r"physics_dt"),
+])
+def test_a_bad_walker_or_rate_is_refused_by_its_dotted_key(override, message):
+    with pytest.raises(ConfigError, match=message):
+        apply_overrides(sns_walk.SnsWalkConfig(), [override], "sns-walk-v1")
 
 
 def test_a_walk_unstable_before_its_warm_up_ends_reports_what_it_has(forward, tmp_path,

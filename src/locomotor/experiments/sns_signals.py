@@ -818,9 +818,11 @@ def record_walk(config: SnsProprioceptionConfig, seed: int) -> dict[str, Any]:
     """
     # Imported here: the body and the physics are needed only for this part of the run.
     from locomotor.experiments.sns_walk import SnsWalkConfig, prepare
+    from locomotor.sim.rates import Rates
 
     duration = config.walk_warmup_s + config.walk_s
-    walk = SnsWalkConfig(duration=duration, warmup_s=config.walk_warmup_s, record_dt=1e-2)
+    walk = SnsWalkConfig(duration=duration, warmup_s=config.walk_warmup_s,
+                         rates=Rates(physics_dt=1e-3, control_dt=1e-2, record_dt=1e-2))
     prepared = prepare(walk)
     result = prepared.loop.run(walk.duration, np.random.default_rng(seed))
     recording = result.recording
@@ -832,7 +834,7 @@ def record_walk(config: SnsProprioceptionConfig, seed: int) -> dict[str, Any]:
     return {
         "angle_rad": recording.joint_pos[keep],
         "velocity_rad_s": recording.joint_vel[keep],
-        "dt_s": walk.record_dt,
+        "dt_s": walk.rates.record_dt,
         "unstable": None if result.unstable is None else str(result.unstable),
         "angle_gain_mv_per_rad": gains.angle_gain_mv_per_rad,
         "speed_gain_mv_per_rad_s": gains.speed_gain_mv_per_rad_s,

@@ -9,7 +9,7 @@ reflex (fig. 3c).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -20,58 +20,50 @@ from locomotor.bodies.hexapod import drosophibot
 from locomotor.bodies.legs import LEG_NAMES
 from locomotor.control.sns.ctr_reflex import CtrReflex, fit_ctr_reflex
 from locomotor.control.sns.walker import SnsWalker, WalkerParams
-from locomotor.experiments.checks import positive_fields, warmup
+from locomotor.experiments.checks import warmup
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
+from locomotor.parameters import check_fields, param
 from locomotor.sim.loop import ClosedLoop, RunResult, check_duration, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
 from locomotor.sim.rates import Rates
 from locomotor.worlds.terrain import FlatWorld
 
 
+def _default_rates() -> Rates:
+    return Rates(physics_dt=1e-3, control_dt=1e-2, record_dt=2e-2)
+
+
 @dataclass(frozen=True)
 class SnsWalkConfig:
-    """Config of ``sns-walk-v1``.
+    """Config of ``sns-walk-v1``: the walker's own parameters and the run's rates.
 
     Attributes:
         duration: Simulated time, s.
-        translation: Descending body-translation command in [-1, 1] (+ forward).
-        rotation: Descending body-rotation command in [-1, 1] (+ turns left).
         warmup_s: Seconds skipped by the metrics (the walk starts from a synchronous tripod
             and takes about 30 s to settle into its gait).
-        physics_dt: Physics step, s.
-        control_dt: Control step, s.
-        record_dt: Recording interval, s.
         contact_threshold_bw: Foot force counted as contact, share of the body weight.
+        walker: The walker: descending commands (``walker.translation`` in [-1, 1], +
+            forward; ``walker.rotation``, + turns left), network, reflex and interface.
+        rates: Physics step, control step and recording interval, s; the walker's neural
+            step must divide the control step.
     """
 
-    duration: float = 90.0
-    translation: float = 1.0
-    rotation: float = 0.0
-    warmup_s: float = 30.0
-    physics_dt: float = 1e-3
-    control_dt: float = 1e-2
-    record_dt: float = 2e-2
-    contact_threshold_bw: float = 5e-4
+    duration: float = param(90.0, unit="s", low=0.0, low_open=True)
+    warmup_s: float = param(30.0, unit="s", low=0.0)
+    contact_threshold_bw: float = param(5e-4, low=0.0, low_open=True)
+    walker: WalkerParams = field(default_factory=WalkerParams)
+    rates: Rates = field(default_factory=_default_rates)
 
     def __post_init__(self) -> None:
-        positive_fields(self, ("duration", "physics_dt", "control_dt", "record_dt",
-                               "contact_threshold_bw"))
         try:
-            self.walker_params()
-            check_duration(self.duration, self.rates())
+            check_fields(self)
+            self.rates.neural_substeps(self.walker.neural_dt_ms, "walker.neural_dt_ms")
+            check_duration(self.duration, self.rates)
         except ValueError as error:
             raise ConfigError(str(error)) from None
         warmup(self)
-
-    def walker_params(self) -> WalkerParams:
-        """The walker's parameters (raises ValueError on a command out of range)."""
-        return WalkerParams(translation=self.translation, rotation=self.rotation)
-
-    def rates(self) -> Rates:
-        """The run's rates."""
-        return Rates(self.physics_dt, self.control_dt, self.record_dt)
 
 
 @dataclass
@@ -89,10 +81,10 @@ def prepare(config: SnsWalkConfig) -> PreparedSnsWalk:
     """Build the body on ground wide enough for the run, fit the reflex, build the walker."""
     spec = drosophibot()
     size = max(5.0, 0.5 * config.duration)  # half-extent, m: no walk leaves it
-    hexapod = build_hexapod_model(spec, FlatWorld(size=size), config.physics_dt)
+    hexapod = build_hexapod_model(spec, FlatWorld(size=size), config.rates.physics_dt)
     reflex = fit_ctr_reflex(hexapod)
-    walker = SnsWalker(hexapod, reflex, config.walker_params())
-    loop = hexapod_loop(hexapod, config.rates(), walker,
+    walker = SnsWalker(hexapod, reflex, config.walker)
+    loop = hexapod_loop(hexapod, config.rates, walker,
                         contact_threshold_bw=config.contact_threshold_bw)
     try:  # a recording too large for the memory is refused here, before anything is written
         loop.check_run(config.duration)
@@ -129,7 +121,8 @@ def leg_patterns(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]
     stance = rec.signals[keep, :6] > 0.5
     load = rec.signals[keep, 6:12]
     fti = rec.joint_pos[keep][:, 2::3]
-    contact = debounce_contacts(rec.foot_contact, max(1, round(0.1 / config.record_dt)))[keep]
+    window = max(1, round(0.1 / config.rates.record_dt))
+    contact = debounce_contacts(rec.foot_contact, window)[keep]
     out: dict[str, Any] = {"fti_change_in_stance_deg": {}, "fti_change_in_swing_deg": {},
                            "load_peak_share_of_contact": {},
                            "load_peak_share_of_network_stance": {}}
@@ -169,8 +162,8 @@ def walk_metrics(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]
         "wall_seconds": result.wall_seconds,
         "real_time_factor": result.real_time_factor,
         "unstable": None if result.unstable is None else str(result.unstable),
-        "translation": config.translation,
-        "rotation": config.rotation,
+        "translation": config.walker.translation,
+        "rotation": config.walker.rotation,
         "ctr_reflex_r_squared": dict(zip(LEG_NAMES, reflex.r_squared.tolist(), strict=True)),
         "ground_penetration_without_reflex_femur": dict(
             zip(LEG_NAMES, reflex.penetration_rest.tolist(), strict=True)),
@@ -180,7 +173,7 @@ def walk_metrics(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]
         "n_neurons": prepared.walker.network.n_neurons,
         "n_synapses": prepared.walker.network.n_synapses,
     }
-    if len(rec) - round(config.warmup_s / config.record_dt) >= 2:
+    if len(rec) - round(config.warmup_s / config.rates.record_dt) >= 2:
         metrics.update(_measured_metrics(prepared, result))
         metrics.update(leg_patterns(prepared, result))
     else:
@@ -192,7 +185,8 @@ def _measured_metrics(prepared: PreparedSnsWalk, result: RunResult) -> dict[str,
     """Speed, heading, turning rate, step period and coordination after the warm-up."""
     config, spec, rec = prepared.config, prepared.hexapod.spec, result.recording
     summary = gait_summary(
-        rec.foot_contact, rec.body_pos, rec.body_quat, config.record_dt, spec.body_length,
+        rec.foot_contact, rec.body_pos, rec.body_quat, config.rates.record_dt,
+        spec.body_length,
         warmup_s=config.warmup_s, min_height=0.5 * spec.standing_height, min_run_s=0.1,
     )
     keep = rec.time >= config.warmup_s
@@ -232,7 +226,7 @@ def write_plots(prepared: PreparedSnsWalk, result: RunResult, out_dir: Path) -> 
     rec, config = result.recording, prepared.config
     if len(rec) < 2:
         return []
-    dt = config.record_dt
+    dt = config.rates.record_dt
     last = slice(max(0, len(rec) - round(5 * 2.2 / dt)), None)  # about five cycles
     contacts = debounce_contacts(rec.foot_contact, max(1, round(0.1 / dt)))
     plot_stepping_diagram(contacts[last], dt, LEG_NAMES, title="sns walker, last 5 cycles",
@@ -270,7 +264,7 @@ def run(config: SnsWalkConfig, options: RunOptions) -> dict[str, Any]:
     (out_dir / "wiring.txt").write_text("\n".join(wired.wiring) + "\n")
     video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video,
                                            full=options.video_full)
-    rates = config.rates()
+    rates = config.rates
     with ProgressBar(rates.control_steps(config.duration), enabled=options.progress,
                      step_s=rates.control_dt) as bar:
         result = prepared.loop.run(config.duration, np.random.default_rng(options.seed),

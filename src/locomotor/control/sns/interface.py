@@ -37,6 +37,7 @@ from locomotor.neural.encoders import (
     strain_core,
     strain_state,
 )
+from locomotor.parameters import check_fields, param
 from locomotor.sim.observation import Observation
 
 N_LEGS, N_JOINTS = len(LEG_NAMES), len(JOINT_NAMES)
@@ -60,28 +61,18 @@ class InterfaceParams:
         range_mv: Network range R, mV.
     """
 
-    angle_gain_mv_per_rad: float = 40.0
-    speed_gain_mv_per_rad_s: float = 10.0
-    strain_tau_s: float = 0.5
-    strain_gain_mv_per_nm: float = 20.0
-    range_of_motion_deg: float = 30.0
-    min_sweep_period_s: float = 0.5
-    speed_ratio: float = 4.0
-    range_mv: float = 20.0
-    ctr_sweep_period_s: float | None = None
+    angle_gain_mv_per_rad: float = param(40.0, unit="mV/rad", low=0.0, low_open=True)
+    speed_gain_mv_per_rad_s: float = param(10.0, unit="mV s/rad", low=0.0, low_open=True)
+    strain_tau_s: float = param(0.5, unit="s", low=0.0, low_open=True)
+    strain_gain_mv_per_nm: float = param(20.0, unit="mV/(N m)", low=0.0, low_open=True)
+    range_of_motion_deg: float = param(30.0, unit="deg", low=0.0, low_open=True)
+    min_sweep_period_s: float = param(0.5, unit="s", low=0.0, low_open=True)
+    speed_ratio: float = param(4.0, low=1.0)
+    range_mv: float = param(20.0, unit="mV", low=0.0, low_open=True)
+    ctr_sweep_period_s: float | None = param(None, unit="s", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
-        optional = ("ctr_sweep_period_s",)  # None: not set apart
-        for name in ("angle_gain_mv_per_rad", "speed_gain_mv_per_rad_s", "strain_tau_s",
-                     "strain_gain_mv_per_nm", "range_of_motion_deg", "min_sweep_period_s",
-                     "range_mv", *optional):
-            value = getattr(self, name)
-            if value is None and name in optional:
-                continue
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
-        if not (math.isfinite(self.speed_ratio) and self.speed_ratio >= 1):
-            raise ValueError(f"speed_ratio = {self.speed_ratio!r}: expected a number >= 1")
+        check_fields(self)
 
     def sweep_periods(self) -> np.ndarray:
         """(18,) T_min per servo, leg-major ThC, CTr, FTi, s."""

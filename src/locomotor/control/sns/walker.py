@@ -30,8 +30,10 @@ from locomotor.control.sns.ctr_reflex import CtrReflex
 from locomotor.control.sns.interface import BodyInterface, InterfaceParams
 from locomotor.neural import sns
 from locomotor.neural.encoders import Proprioceptor
+from locomotor.parameters import check_fields, param
 from locomotor.sim.model import HexapodModel
 from locomotor.sim.observation import Observation
+from locomotor.sim.rates import neural_substeps
 
 N_LEGS = net.N_LEGS
 TRIPOD_A = (0, 2, 4)  # L1, L3, R2 start in stance
@@ -77,32 +79,32 @@ class WalkerParams:
         interface: Body-interface gains.
     """
 
-    translation: float = 1.0
-    rotation: float = 0.0
-    thc_amplitude_deg: float = 8.0
-    fti_amplitude_deg: float = 6.0
-    thc_target_deg: float = 12.6
-    thc_tonic_mv: float = 4.0
-    fti_target_deg: float = 6.75
-    fti_tonic_mv: float = 11.25
-    ctr_lift_deg: float = 6.75
-    ctr_stance_deg: float = -4.0
-    ctr_tonic_mv: float = 10.0
-    slow_shunt_g_us: float = 1.5
-    nsi_gain: float = 0.25
-    hc_tau_h_ms: float = 5000.0
-    mis_gain: float = 0.5
-    timing_gain: float = 0.5
-    timing_gate_g_us: float = 1.0
+    translation: float = param(1.0, low=-1.0, high=1.0)
+    rotation: float = param(0.0, low=-1.0, high=1.0)
+    thc_amplitude_deg: float = param(8.0, unit="deg", low=0.0, low_open=True)
+    fti_amplitude_deg: float = param(6.0, unit="deg", low=0.0, low_open=True)
+    thc_target_deg: float = param(12.6, unit="deg", low=0.0, low_open=True)
+    thc_tonic_mv: float = param(4.0, unit="mV", low=0.0)
+    fti_target_deg: float = param(6.75, unit="deg", low=0.0, low_open=True)
+    fti_tonic_mv: float = param(11.25, unit="mV", low=0.0)
+    ctr_lift_deg: float = param(6.75, unit="deg", low=0.0, low_open=True)
+    ctr_stance_deg: float = param(-4.0, unit="deg")
+    ctr_tonic_mv: float = param(10.0, unit="mV", low=0.0)
+    slow_shunt_g_us: float = param(1.5, unit="uS", low=0.0)
+    nsi_gain: float = param(0.25, low=0.0)
+    hc_tau_h_ms: float = param(5000.0, unit="ms", low=0.0, low_open=True)
+    mis_gain: float = param(0.5, low=0.0, low_open=True)
+    timing_gain: float = param(0.5, low=0.0, low_open=True)
+    timing_gate_g_us: float = param(1.0, unit="uS", low=0.0, low_open=True)
     # Weak gates: at 4 uS the straight gait drifts over 90 s into one whose hind legs lead by
     # 0.2 of a cycle (docs/models.md); at these it settles with them 0.03 ahead and holds.
-    rule1_g_us: float = 1.5
-    rule1_contralateral_g_us: float | None = 1.75
-    mis_load_mv_per_nm: float = 20.0
-    mis_velocity_gain: float = 1.0
-    reflex_gain: float = 1.0
-    rule2_nA_per_mv: float = 2.0
-    neural_dt_ms: float = 2.0
+    rule1_g_us: float = param(1.5, unit="uS", low=0.0)
+    rule1_contralateral_g_us: float | None = param(1.75, unit="uS", low=0.0)
+    mis_load_mv_per_nm: float = param(20.0, unit="nA/(N m)", low=0.0)
+    mis_velocity_gain: float = param(1.0, low=0.0)
+    reflex_gain: float = param(1.0, low=0.0)
+    rule2_nA_per_mv: float = param(2.0, unit="nA/mV", low=0.0)
+    neural_dt_ms: float = param(2.0, unit="ms", low=0.0, low_open=True)
     # The CTr lifts and lowers the foot within part of each swing, so it sweeps faster than
     # the other joints: at the common T_min the foot was still lowering a third of the way
     # into the network's stance and dragged on the ground well into its swing.
@@ -112,10 +114,7 @@ class WalkerParams:
     )
 
     def __post_init__(self) -> None:
-        for name in ("translation", "rotation"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and -1.0 <= value <= 1.0):
-                raise ValueError(f"{name} = {value!r}: expected a command in [-1, 1]")
+        check_fields(self)
         low, high = STROKE_RANGE
         for side, stroke in (("left", self.rotation - self.translation),
                              ("right", -self.rotation - self.translation)):
@@ -125,20 +124,6 @@ class WalkerParams:
                     f"{side} legs' stance command |{stroke:+.3g}| is outside the network's "
                     f"range [{low:g}, {high:g}] (expected |rotation -/+ translation| in it)"
                 )
-        for name in ("thc_amplitude_deg", "fti_amplitude_deg", "thc_target_deg",
-                     "fti_target_deg", "ctr_lift_deg", "hc_tau_h_ms", "mis_gain", "timing_gain",
-                     "timing_gate_g_us", "neural_dt_ms"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
-        for name in ("thc_tonic_mv", "fti_tonic_mv", "ctr_tonic_mv", "slow_shunt_g_us",
-                     "nsi_gain", "rule1_g_us", "mis_load_mv_per_nm", "mis_velocity_gain",
-                     "reflex_gain", "rule2_nA_per_mv", "rule1_contralateral_g_us"):
-            value = getattr(self, name)
-            if value is None and name == "rule1_contralateral_g_us":  # None: rule1_g_us
-                continue
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} = {value!r}: expected a finite number >= 0")
 
     def design(self) -> net.NetworkDesign:
         """The network design these parameters give."""
@@ -202,6 +187,7 @@ class SnsWalker:
         self._targets, self._afferent_map = self._afferent_wiring(reflex)
         self._afferents = np.zeros(self._afferent_map.shape[1])
         self._signals = np.zeros(3 * N_LEGS)
+        self._substeps_dt, self._n_sub = math.nan, 0
         self.signal_names = (
             tuple(f"{leg}_stance" for leg in LEG_NAMES)
             + tuple(f"{leg}_load" for leg in LEG_NAMES)
@@ -302,7 +288,9 @@ class SnsWalker:
         """Encode, run the network for ``dt``, command the servos."""
         self.interface.read(observation, dt)
         current = self._currents()
-        n_sub = max(1, round(dt * 1e3 / self.params.neural_dt_ms))
+        if dt != self._substeps_dt:  # checked once per control step length, not every step
+            self._n_sub, self._substeps_dt = neural_substeps(dt, self.params.neural_dt_ms), dt
+        n_sub = self._n_sub
         sns.step_inplace(self.network, self.state, current, dt * 1e3 / n_sub, n_steps=n_sub)
         motor = self.state.u[self.wired.motor]  # the servo core clips to [0, R]
         return self.interface.command(motor, dt)

@@ -52,6 +52,7 @@ from locomotor.control.walknet.tuning import MOTOR_NEURONS, N_MOTOR, LegTuning, 
 from locomotor.neural import izhikevich as iz
 from locomotor.sim.model import HexapodModel
 from locomotor.sim.observation import Observation
+from locomotor.sim.rates import neural_substeps
 
 # Ipsilateral neighbours and the contralateral partner, legs in LEG_NAMES order (L1..R3).
 NEIGHBOURS = {0: (1, 3), 1: (0, 2, 4), 2: (1, 5), 3: (4, 0), 4: (3, 5, 1), 5: (4, 2)}
@@ -189,6 +190,7 @@ class WalknetController:
         )
         self.neurons = iz.initial_state(self.network)
         self._stepper = iz.IzhikevichStepper(self.network, self.neurons, p.neural_dt_ms)
+        self._substeps_dt, self._n_sub = math.nan, 0
         self.phase = np.zeros(N_LEGS, dtype=np.int64)
         self.t_phase = np.zeros(N_LEGS)
         self.frozen = np.zeros((N_LEGS, N_JOINTS), dtype=np.bool_)
@@ -333,7 +335,9 @@ class WalknetController:
         if self._events_now.max() >= 0:
             for leg in np.flatnonzero(self._events_now >= 0):
                 self.events.append((self.time, int(leg), int(self._events_now[leg])))
-        n_sub = max(1, int(round(dt * 1e3 / p.neural_dt_ms)))
+        if dt != self._substeps_dt:  # checked once per control step length, not every step
+            self._n_sub, self._substeps_dt = neural_substeps(dt, p.neural_dt_ms), dt
+        n_sub = self._n_sub
         step, counts, spiked = self._stepper.step, self._counts, self.neurons.spiked
         for _ in range(n_sub):
             step(self._current_flat)
