@@ -7,6 +7,7 @@ into its gait while it walks; metrics skip the first ``warmup_s`` seconds.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from enum import StrEnum
 from pathlib import Path
@@ -21,8 +22,8 @@ from locomotor.bodies.similarity import model_joint_inertia, strouhal_squared
 from locomotor.control.cpg_walker import CpgWalker, CpgWalkerParams, motor_profile
 from locomotor.control.gaits import Gait, gait_offsets
 from locomotor.experiments.config import ConfigError, json_clean
-from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.walk_runs import WalkResult, run_walk, simulate_walk, start_walk_report
 from locomotor.sim.loop import ClosedLoop, RunResult, check_duration, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
 from locomotor.sim.rates import Rates
@@ -373,29 +374,56 @@ def write_plots(prepared: PreparedRun, result: RunResult, out_dir: Path) -> list
     return ["stepping_diagram.png", "joint_traces.png", "com_path.png", "attitude.png"]
 
 
-def run(config: HexapodCpgConfig, options: RunOptions) -> dict[str, Any]:
-    """Run a CPG walker experiment and write its outputs to ``options.out_dir``.
+def evaluate(config: HexapodCpgConfig, seed: int = 0) -> WalkResult:
+    """Run a CPG walker experiment in memory: config and seed in, recording and metrics out.
 
-    Writes ``config.json`` (the resolved config), ``model.xml``, ``metrics.json``,
-    ``timeseries.npz``, PNG plots and, with ``options.video``, ``video.mp4``.
+    Args:
+        config: The config (resolved here: None takes the body's default).
+        seed: Seed of the CPG's random initial states.
+
+    Raises:
+        ConfigError: On a bad config, before anything runs.
     """
-    from locomotor.experiments.output import ProgressBar, attach_video, finish_run, stage
+    return simulate(prepare(config), seed)
 
-    prepared = prepare(config)  # every check happens here, before anything is written
-    check_cpg_stays_finite(prepared, options.seed)
-    out_dir = start_run(options.out_dir, prepared.config, options.seed)
-    (out_dir / "model.xml").write_text(prepared.hexapod.xml)
-    video, on_sample, notes = attach_video(prepared.hexapod.model, prepared.config.video_fps,
-                                           options.video, full=options.video_full)
-    rates = prepared.config.rates()
-    n_steps = rates.control_steps(prepared.config.duration)
-    with ProgressBar(n_steps, enabled=options.progress, step_s=rates.control_dt) as bar:
-        result = prepared.loop.run(
-            prepared.config.duration, np.random.default_rng(options.seed),
-            progress=bar.update, on_sample=on_sample,
-        )
-    result.recording.save(str(out_dir / "timeseries.npz"))
-    metrics = gait_metrics(prepared, result)
+
+def simulate(
+    prepared: PreparedRun,
+    seed: int,
+    progress: Callable[[int], None] | None = None,
+    on_sample: Callable[[Any], None] | None = None,
+) -> WalkResult:
+    """:func:`evaluate` of a prepared run, with a progress and a per-sample hook.
+
+    Raises:
+        ConfigError: When the CPG's integration diverges in its first cycles, before the
+            walk starts.
+    """
+    check_cpg_stays_finite(prepared, seed)
+    return simulate_walk(prepared, seed, gait_metrics, progress, on_sample)
+
+
+def report(
+    result: WalkResult, out_dir: Path | str, video: Any = None, notes: list[str] | None = None,
+) -> dict[str, Any]:
+    """Write a run's files into ``out_dir``; its metrics.
+
+    Writes ``config.json`` (the resolved config), ``model.xml``, ``timeseries.npz``,
+    ``metrics.json``, the PNG plots and, with a ``video`` recorded, ``video.mp4``.
+    """
+    from locomotor.experiments.output import finish_run, stage
+
+    folder = start_walk_report(result, out_dir)
     with stage("writing the plots"):
-        write_plots(prepared, result, out_dir)
-    return finish_run(out_dir, metrics, video, notes)
+        write_plots(result.prepared, result.run, folder)
+    return finish_run(folder, dict(result.metrics), video, list(notes or []))
+
+
+def run(config: HexapodCpgConfig, options: RunOptions) -> dict[str, Any]:
+    """Run a CPG walker experiment and write its outputs: :func:`evaluate`, then :func:`report`.
+
+    Everything is checked before the walk starts; the files are written once it ends (or
+    is stopped by Ctrl-C, with what it recorded).
+    """
+    prepared = prepare(config)  # every check happens here, before anything is made or run
+    return run_walk(prepared, options, prepared.config.video_fps, simulate, report)

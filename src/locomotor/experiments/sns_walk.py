@@ -9,6 +9,7 @@ reflex (fig. 3c).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,8 +23,8 @@ from locomotor.control.sns.ctr_reflex import CtrReflex, fit_ctr_reflex
 from locomotor.control.sns.walker import SnsWalker, WalkerParams
 from locomotor.experiments.checks import warmup
 from locomotor.experiments.config import ConfigError, json_clean
-from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.walk_runs import WalkResult, run_walk, simulate_walk, start_walk_report
 from locomotor.parameters import check_fields, param
 from locomotor.sim.loop import ClosedLoop, RunResult, check_duration, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
@@ -249,28 +250,44 @@ def write_plots(prepared: PreparedSnsWalk, result: RunResult, out_dir: Path) -> 
     return ["stepping_diagram.png", "com_path.png", "joint_traces.png", "load_and_strain.png"]
 
 
-def run(config: SnsWalkConfig, options: RunOptions) -> dict[str, Any]:
-    """Run ``sns-walk-v1``.
+def evaluate(config: SnsWalkConfig, seed: int = 0) -> WalkResult:
+    """Walk ``sns-walk-v1`` in memory: config and seed in, recording and metrics out.
 
-    Writes config.json, model.xml, wiring.txt, metrics.json, timeseries.npz and the PNGs.
+    Raises:
+        ConfigError: On a bad config, before anything runs.
     """
-    from locomotor.experiments.output import ProgressBar, attach_video, finish_run, stage
+    return simulate(prepare(config), seed)
 
-    prepared = prepare(config)
-    out_dir = start_run(options.out_dir, config, options.seed)
-    (out_dir / "model.xml").write_text(prepared.hexapod.xml)
+
+def simulate(
+    prepared: PreparedSnsWalk,
+    seed: int,
+    progress: Callable[[int], None] | None = None,
+    on_sample: Callable[[Any], None] | None = None,
+) -> WalkResult:
+    """:func:`evaluate` of a prepared walk, with a progress and a per-sample hook."""
+    return simulate_walk(prepared, seed, walk_metrics, progress, on_sample)
+
+
+def report(
+    result: WalkResult, out_dir: Path | str, video: Any = None, notes: list[str] | None = None,
+) -> dict[str, Any]:
+    """Write a walk's files into ``out_dir``; its metrics.
+
+    Writes config.json, model.xml, wiring.txt, timeseries.npz, the PNGs, metrics.json and,
+    with a ``video`` recorded, video.mp4.
+    """
+    from locomotor.experiments.output import finish_run, stage
+
+    folder = start_walk_report(result, out_dir)
     # The network as a wiring diagram: every synapse and what it computes.
-    wired = prepared.walker.wired
-    (out_dir / "wiring.txt").write_text("\n".join(wired.wiring) + "\n")
-    video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video,
-                                           full=options.video_full)
-    rates = config.rates
-    with ProgressBar(rates.control_steps(config.duration), enabled=options.progress,
-                     step_s=rates.control_dt) as bar:
-        result = prepared.loop.run(config.duration, np.random.default_rng(options.seed),
-                                   progress=bar.update, on_sample=on_sample)
-    result.recording.save(str(out_dir / "timeseries.npz"))
-    metrics = walk_metrics(prepared, result)
+    wired = result.prepared.walker.wired
+    (folder / "wiring.txt").write_text("\n".join(wired.wiring) + "\n")
     with stage("writing the plots"):
-        write_plots(prepared, result, out_dir)
-    return finish_run(out_dir, metrics, video, notes)
+        write_plots(result.prepared, result.run, folder)
+    return finish_run(folder, dict(result.metrics), video, list(notes or []))
+
+
+def run(config: SnsWalkConfig, options: RunOptions) -> dict[str, Any]:
+    """Run ``sns-walk-v1``: :func:`evaluate`, then :func:`report`."""
+    return run_walk(prepare(config), options, 30.0, simulate, report)
