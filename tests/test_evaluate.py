@@ -15,12 +15,13 @@ import sys
 
 import pytest
 
-from locomotor.experiments import hexapod_cpg, sns_walk
+from locomotor.experiments import hexapod_cpg, mb_readout, sns_walk
 from locomotor.experiments.registry import RunOptions
 
 SHORT = {
     "hexapod_cpg": ("HexapodCpgConfig", {"duration": 0.5, "warmup_s": 0.1}),
     "sns_walk": ("SnsWalkConfig", {"duration": 2.0, "warmup_s": 0.5}),
+    "mb_readout": ("MbReadoutConfig", {"single_epochs": 2, "pair_epochs": 2}),
 }
 
 CHILD = """
@@ -62,10 +63,11 @@ def test_evaluate_writes_no_file(name, tmp_path):
     report = json.loads(child.stdout.strip().splitlines()[-1])
     assert report["writes"] == []
     assert report["files"] == []
-    assert "speed_m_per_s" in report["metrics"]
+    assert len(report["metrics"]) >= 5
 
 
-@pytest.mark.parametrize("module", [hexapod_cpg, sns_walk], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("module", [hexapod_cpg, sns_walk, mb_readout],
+                         ids=lambda m: m.__name__)
 def test_run_is_evaluate_then_report(module, tmp_path):
     config_class, settings = SHORT[module.__name__.rsplit(".", 1)[-1]]
     config = getattr(module, config_class)(**settings)
@@ -79,4 +81,4 @@ def test_run_is_evaluate_then_report(module, tmp_path):
         assert ran[key] == evaluated.metrics[key], key
     written = sorted(path.name for path in (tmp_path / "report").iterdir())
     assert written == sorted(path.name for path in (tmp_path / "run").iterdir())
-    assert {"config.json", "metrics.json", "model.xml", "timeseries.npz"} <= set(written)
+    assert {"config.json", "metrics.json"} <= set(written)

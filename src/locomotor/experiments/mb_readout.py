@@ -369,6 +369,7 @@ class MbReadoutResult:
         test_traces: Reservoir window of each test input.
         readout_single: Trained read-out of (a).
         readout_pair: Trained read-out of (b).
+        prepared: The run it came from: config, seed and reservoir.
     """
 
     metrics: dict[str, Any]
@@ -383,6 +384,7 @@ class MbReadoutResult:
     test_traces: dict[float, ReservoirTrace]
     readout_single: ReadoutMaps
     readout_pair: ReadoutMaps
+    prepared: PreparedRun
 
 
 def compute(prepared: PreparedRun) -> MbReadoutResult:
@@ -498,6 +500,7 @@ def compute(prepared: PreparedRun) -> MbReadoutResult:
         test_traces=test_traces,
         readout_single=single,
         readout_pair=pair,
+        prepared=prepared,
     )
 
 
@@ -584,8 +587,42 @@ def write_plots(result: MbReadoutResult, reservoir: Reservoir, out_dir: Path) ->
     return ["mse.png", "target_vs_output.png", "raster.png", "interpolation.png"]
 
 
+def evaluate(config: MbReadoutConfig, seed: int = 0) -> MbReadoutResult:
+    """Train and test the read-outs in memory: config and seed in, result and metrics out.
+
+    Raises:
+        ConfigError: On a bad config or seed, before anything runs.
+    """
+    return compute(prepare(config, seed))
+
+
+def report(result: MbReadoutResult, out_dir: Path | str) -> dict[str, Any]:
+    """Write a run's files into ``out_dir``; its metrics.
+
+    Writes config.json, the trained read-outs (``readout_fig3.npz``, ``readout_fig4.npz``),
+    the test windows (``windows.npz``), the PNGs and metrics.json.
+    """
+    prepared = result.prepared
+    out_dir = start_run(out_dir, prepared.config, prepared.seed)
+    result.readout_single.save(out_dir / "readout_fig3.npz")
+    result.readout_pair.save(out_dir / "readout_fig4.npz")
+    inputs = sorted(result.test_traces)
+    np.savez_compressed(
+        out_dir / "windows.npz",
+        inputs=np.array(inputs),
+        spikes=np.stack([result.test_traces[x].spikes for x in inputs]),
+        z=np.stack([result.test_traces[x].z for x in inputs]),
+        inhibitory=prepared.reservoir.inhibitory,
+        dt_ms=np.array(prepared.config.dt_ms),
+    )
+    write_plots(result, prepared.reservoir, out_dir)
+    metrics = result.metrics
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    return metrics
+
+
 def run(config: MbReadoutConfig, options: RunOptions) -> dict[str, Any]:
-    """Run ``mb-readout-v1`` and write its outputs to ``options.out_dir``.
+    """Run ``mb-readout-v1`` and write its outputs: :func:`evaluate`, then :func:`report`.
 
     Args:
         config: The config.
@@ -597,21 +634,4 @@ def run(config: MbReadoutConfig, options: RunOptions) -> dict[str, Any]:
     Raises:
         ConfigError: On a bad config or seed, before anything is written.
     """
-    prepared = prepare(config, options.seed)  # every check happens here
-    result = compute(prepared)
-    out_dir = start_run(options.out_dir, config, options.seed)
-    result.readout_single.save(out_dir / "readout_fig3.npz")
-    result.readout_pair.save(out_dir / "readout_fig4.npz")
-    inputs = sorted(result.test_traces)
-    np.savez_compressed(
-        out_dir / "windows.npz",
-        inputs=np.array(inputs),
-        spikes=np.stack([result.test_traces[x].spikes for x in inputs]),
-        z=np.stack([result.test_traces[x].z for x in inputs]),
-        inhibitory=prepared.reservoir.inhibitory,
-        dt_ms=np.array(config.dt_ms),
-    )
-    write_plots(result, prepared.reservoir, out_dir)
-    metrics = result.metrics
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    return metrics
+    return report(evaluate(config, options.seed), options.out_dir)
