@@ -15,13 +15,21 @@ import sys
 
 import pytest
 
-from locomotor.experiments import hexapod_cpg, mb_readout, sns_walk
+from locomotor.experiments import (
+    hexapod_cpg,
+    mb_readout,
+    sns_proprioception,
+    sns_strain_filter,
+    sns_walk,
+)
 from locomotor.experiments.registry import RunOptions
 
 SHORT = {
     "hexapod_cpg": ("HexapodCpgConfig", {"duration": 0.5, "warmup_s": 0.1}),
     "sns_walk": ("SnsWalkConfig", {"duration": 2.0, "warmup_s": 0.5}),
     "mb_readout": ("MbReadoutConfig", {"single_epochs": 2, "pair_epochs": 2}),
+    "sns_strain_filter": ("SnsStrainFilterConfig", {}),
+    "sns_proprioception": ("SnsProprioceptionConfig", {"walk_s": 1.0, "walk_warmup_s": 0.5}),
 }
 
 CHILD = """
@@ -66,8 +74,9 @@ def test_evaluate_writes_no_file(name, tmp_path):
     assert len(report["metrics"]) >= 5
 
 
-@pytest.mark.parametrize("module", [hexapod_cpg, sns_walk, mb_readout],
-                         ids=lambda m: m.__name__)
+@pytest.mark.parametrize(
+    "module", [hexapod_cpg, sns_walk, mb_readout, sns_strain_filter, sns_proprioception],
+    ids=lambda m: m.__name__)
 def test_run_is_evaluate_then_report(module, tmp_path):
     config_class, settings = SHORT[module.__name__.rsplit(".", 1)[-1]]
     config = getattr(module, config_class)(**settings)

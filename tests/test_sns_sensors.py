@@ -8,7 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from locomotor.experiments import sns_signals as sns
+from locomotor.experiments import sns_proprioception as proprio
+from locomotor.experiments import sns_strain_filter as strain
 from locomotor.experiments.config import ConfigError, apply_overrides
 from locomotor.experiments.registry import RunOptions
 from locomotor.neural.encoders import (
@@ -25,7 +26,7 @@ POPULATIONS = ("extension_angle", "flexion_angle", "extension_speed", "flexion_s
 def strain_run(tmp_path_factory):
     """The default strain-filter run, read back from its metrics.json."""
     out = tmp_path_factory.mktemp("strain") / "run"
-    returned = sns.run_strain_filter(sns.SnsStrainFilterConfig(), RunOptions(out_dir=out))
+    returned = strain.run(strain.SnsStrainFilterConfig(), RunOptions(out_dir=out))
     return out, json.loads((out / "metrics.json").read_text()), returned
 
 
@@ -33,7 +34,7 @@ def strain_run(tmp_path_factory):
 def proprioception_run(tmp_path_factory):
     """The default proprioception run, read back from its metrics.json."""
     out = tmp_path_factory.mktemp("proprioception") / "run"
-    returned = sns.run_proprioception(sns.SnsProprioceptionConfig(), RunOptions(out_dir=out))
+    returned = proprio.run(proprio.SnsProprioceptionConfig(), RunOptions(out_dir=out))
     return out, json.loads((out / "metrics.json").read_text()), returned
 
 
@@ -84,8 +85,8 @@ def test_strain_constant_load_adapts_away(strain_run):
 
 def test_strain_check_fails_without_adaptation(tmp_path):
     """A filter that barely adapts (tau 1000 s) keeps responding to the constant load."""
-    config = dataclasses.replace(sns.SnsStrainFilterConfig(), tau_s=1000.0)
-    metrics = sns.run_strain_filter(config, RunOptions(out_dir=tmp_path / "run"))
+    config = dataclasses.replace(strain.SnsStrainFilterConfig(), tau_s=1000.0)
+    metrics = strain.run(config, RunOptions(out_dir=tmp_path / "run"))
     shares = metrics["trapezoids"]["plateau_residual_share"]
     assert min(shares) > 0.9
     assert not metrics["plateau_adapted"] and not metrics["passed"]
@@ -93,23 +94,23 @@ def test_strain_check_fails_without_adaptation(tmp_path):
 
 def test_strain_check_fails_when_saturated(tmp_path):
     """A gain that drives every peak to the range R no longer encodes the loading rate."""
-    config = dataclasses.replace(sns.SnsStrainFilterConfig(), gain_mv=500.0)
-    metrics = sns.run_strain_filter(config, RunOptions(out_dir=tmp_path / "run"))
+    config = dataclasses.replace(strain.SnsStrainFilterConfig(), gain_mv=500.0)
+    metrics = strain.run(config, RunOptions(out_dir=tmp_path / "run"))
     assert metrics["trapezoids"]["peak_response_mv"] == [20.0] * 5
     assert not metrics["peaks_strictly_increasing"] and not metrics["passed"]
 
 
 def test_strain_exact_method_and_overrides():
     config = apply_overrides(
-        sns.SnsStrainFilterConfig(),
+        strain.SnsStrainFilterConfig(),
         ["method=exact", "dt_s=0.2", "ramp_durations_s=1.0,0.4", "plateau_s=2", "rest_s=2"],
-        sns.STRAIN_FILTER_ID,
+        strain.EXPERIMENT_ID,
     )
     assert config.method is StrainFilterMethod.EXACT and config.ramp_durations_s == (1.0, 0.4)
-    metrics = sns.compute_strain_filter(config).metrics
+    metrics = strain.evaluate(config).metrics
     assert metrics["parameters"]["update_fraction"] == pytest.approx(1.0 - np.exp(-2.0))
     assert metrics["peaks_strictly_increasing"]
-    named = dataclasses.replace(sns.SnsStrainFilterConfig(), method="exact")
+    named = dataclasses.replace(strain.SnsStrainFilterConfig(), method="exact")
     assert named.method is StrainFilterMethod.EXACT
 
 
@@ -132,20 +133,20 @@ def test_strain_exact_method_and_overrides():
 )
 def test_strain_bad_config_is_refused_naming_the_field(tmp_path, overrides, field):
     with pytest.raises(ConfigError, match=field):
-        dataclasses.replace(sns.SnsStrainFilterConfig(), **overrides)
+        dataclasses.replace(strain.SnsStrainFilterConfig(), **overrides)
     # A config mutated past its checks is refused by the run before anything is written.
-    config = sns.SnsStrainFilterConfig()
+    config = strain.SnsStrainFilterConfig()
     for key, value in overrides.items():
         object.__setattr__(config, key, value)
     out = tmp_path / "run"
     with pytest.raises(ConfigError, match=field):
-        sns.run_strain_filter(config, RunOptions(out_dir=out))
+        strain.run(config, RunOptions(out_dir=out))
     assert not out.exists()
 
 
 def test_strain_cli_override_names_the_field():
     with pytest.raises(ConfigError, match="tau_s"):
-        apply_overrides(sns.SnsStrainFilterConfig(), ["tau_s=0"], sns.STRAIN_FILTER_ID)
+        apply_overrides(strain.SnsStrainFilterConfig(), ["tau_s=0"], strain.EXPERIMENT_ID)
 
 
 # --------------------------------------------------------------------------------------------
@@ -191,15 +192,15 @@ def test_proprioception_peaks_scale_with_angle_and_speed(proprioception_run):
 
 def test_selectivity_check_can_fail():
     """Swapped populations (a mis-wired encoder) respond where their quantity is absent."""
-    result = sns.compute_proprioception(sns.SnsProprioceptionConfig(walk_s=0.0))
+    result = proprio.evaluate(proprio.SnsProprioceptionConfig(walk_s=0.0))
     swapped = result.populations_mv[:, [1, 0, 3, 2]]
-    report = sns.selectivity(swapped, result.present, 1e-9)
+    report = proprio.selectivity(swapped, result.present, 1e-9)
     assert not any(entry["selective"] for entry in report.values())
     assert min(entry["max_absent_mv"] for entry in report.values()) > 1.0
     # A population that stays silent does not count as selective either.
     silent = result.populations_mv.copy()
     silent[:, Proprioceptor.FLEXION_SPEED] = 0.0
-    report = sns.selectivity(silent, result.present, 1e-9)
+    report = proprio.selectivity(silent, result.present, 1e-9)
     assert not report["flexion_speed"]["selective"] and report["extension_speed"]["selective"]
 
 
@@ -230,17 +231,17 @@ def test_walking_selectivity_scores_a_leaky_encoder_worse():
     velocity = np.gradient(angle, 0.01, axis=0)
     params = ProprioceptionParams(n_joints=2)
     reference = encode_proprioception(params, angle, velocity)
-    exact = sns.walking_selectivity(reference, reference)
+    exact = proprio.walking_selectivity(reference, reference)
     assert exact["min_own_share"] == pytest.approx(1.0)
     assert exact["max_crosstalk_share"] == pytest.approx(0.0, abs=1e-12)
     leaky = reference.copy()
     leaky[..., Proprioceptor.EXTENSION_SPEED] += 0.3 * reference[..., Proprioceptor.EXTENSION_ANGLE]
-    report = sns.walking_selectivity(leaky, reference)
+    report = proprio.walking_selectivity(leaky, reference)
     assert report["extension_speed"]["crosstalk_share_max"] > 0.05
     assert report["flexion_speed"]["crosstalk_share_max"] == pytest.approx(0.0, abs=1e-12)
     lagging = reference.copy()
     lagging[10:, :, Proprioceptor.FLEXION_SPEED] = reference[:-10, :, Proprioceptor.FLEXION_SPEED]
-    report = sns.walking_selectivity(lagging, reference)
+    report = proprio.walking_selectivity(lagging, reference)
     assert report["flexion_speed"]["own_share_min"] < 0.9
     assert report["max_crosstalk_share"] > 0.01
 
@@ -267,22 +268,22 @@ def test_walking_selectivity_scores_a_leaky_encoder_worse():
 )
 def test_proprioception_bad_config_is_refused_naming_the_field(tmp_path, overrides, field):
     with pytest.raises(ConfigError, match=field):
-        dataclasses.replace(sns.SnsProprioceptionConfig(), **overrides)
-    config = sns.SnsProprioceptionConfig()
+        dataclasses.replace(proprio.SnsProprioceptionConfig(), **overrides)
+    config = proprio.SnsProprioceptionConfig()
     for key, value in overrides.items():
         object.__setattr__(config, key, value)
     out = tmp_path / "run"
     with pytest.raises(ConfigError, match=field):
-        sns.run_proprioception(config, RunOptions(out_dir=out))
+        proprio.run(config, RunOptions(out_dir=out))
     assert not out.exists()
 
 
 def test_bad_seed_or_config_type_writes_nothing(tmp_path):
     out = tmp_path / "run"
     with pytest.raises(ConfigError, match="seed"):
-        sns.run_strain_filter(sns.SnsStrainFilterConfig(), RunOptions(out_dir=out, seed=-1))
+        strain.run(strain.SnsStrainFilterConfig(), RunOptions(out_dir=out, seed=-1))
     with pytest.raises(ConfigError, match="config"):
-        sns.run_proprioception(sns.SnsStrainFilterConfig(), RunOptions(out_dir=out))
+        proprio.run(strain.SnsStrainFilterConfig(), RunOptions(out_dir=out))
     assert not out.exists()
 
 
@@ -294,9 +295,9 @@ def test_bad_seed_or_config_type_writes_nothing(tmp_path):
 @pytest.mark.parametrize(
     ("run", "config"),
     [
-        (sns.run_strain_filter, sns.SnsStrainFilterConfig()),
+        (strain.run, strain.SnsStrainFilterConfig()),
         # A short walk: the walk's part of the metrics is repeatable too.
-        (sns.run_proprioception, sns.SnsProprioceptionConfig(walk_s=1.0, walk_warmup_s=0.0)),
+        (proprio.run, proprio.SnsProprioceptionConfig(walk_s=1.0, walk_warmup_s=0.0)),
     ],
 )
 def test_same_config_same_metrics_bit_for_bit(tmp_path, run, config):
