@@ -322,11 +322,11 @@ def test_a_tuple_with_an_empty_item_is_refused(tmp_path):
         line = error_line(stderr)
         assert f"ramp_durations_s={value}:" in line and "empty" in line
         assert not (tmp_path / "run").exists()
-    from locomotor.experiments import sns_signals
+    from locomotor.experiments import sns_strain_filter
     from locomotor.experiments.config import ConfigError, apply_overrides
 
     with pytest.raises(ConfigError, match="item 1 of 1 is empty"):
-        apply_overrides(sns_signals.SnsStrainFilterConfig(), ["ramp_durations_s="], "x")
+        apply_overrides(sns_strain_filter.SnsStrainFilterConfig(), ["ramp_durations_s="], "x")
 
 
 def test_an_out_folder_that_is_a_file_or_lies_under_one_is_refused(tmp_path):

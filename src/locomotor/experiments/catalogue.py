@@ -7,7 +7,8 @@ from locomotor.experiments import (
     hexapod_cpg,
     mb_readout,
     sns_joint,
-    sns_signals,
+    sns_proprioception,
+    sns_strain_filter,
     sns_walk,
     walknet,
     walknet_compare,
@@ -74,8 +75,8 @@ register(
         id="sns-strain-filter-v1",
         description="Drosophibot campaniform-sensilla filter (eq. 6, fig. 7): trapezoidal loads "
         "of increasing loading rate; peak encodes the rate, constant load adapts away",
-        default_config=sns_signals.SnsStrainFilterConfig(),
-        run=sns_signals.run_strain_filter,
+        default_config=sns_strain_filter.SnsStrainFilterConfig(),
+        run=sns_strain_filter.run,
         outputs=(*_RUN, "traces.npz", "strain_responses.png", "peak_vs_loading_rate.png"),
     )
 )
@@ -85,8 +86,8 @@ register(
         description="Drosophibot 4-population joint proprioception (figs. 6, 12): ramp-and-hold "
         "extension/flexion at two speeds, each population a rectifier of its own quantity; "
         "selectivity measured on 15 s of walking",
-        default_config=sns_signals.SnsProprioceptionConfig(),
-        run=sns_signals.run_proprioception,
+        default_config=sns_proprioception.SnsProprioceptionConfig(),
+        run=sns_proprioception.run,
         outputs=(*_RUN, "traces.npz", "proprioception.png"),
     )
 )
