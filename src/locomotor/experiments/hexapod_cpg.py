@@ -23,7 +23,7 @@ from locomotor.control.cpg_walker import CpgWalker, CpgWalkerParams, motor_profi
 from locomotor.control.gaits import Gait, gait_offsets
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.registry import RunOptions
-from locomotor.experiments.walk_runs import WalkResult, run_walk, simulate_walk, start_walk_report
+from locomotor.experiments.shape import WalkResult, run_walk, simulate_walk, start_walk_report
 from locomotor.sim.loop import ClosedLoop, RunResult, check_duration, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
 from locomotor.sim.rates import Rates

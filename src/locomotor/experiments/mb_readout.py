@@ -31,7 +31,6 @@ Outputs in ``options.out_dir``: ``config.json``, ``metrics.json``, ``readout_fig
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Mapping
@@ -43,7 +42,7 @@ import numpy as np
 
 from locomotor.experiments.config import ConfigError
 from locomotor.experiments.output import start_run
-from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.shape import run_of, write_metrics
 from locomotor.neural.izhikevich import IzhikevichMethod
 from locomotor.neural.readout import Normalisation, ReadoutMaps, UpdateMode, random_readout
 from locomotor.neural.reservoir import (
@@ -616,22 +615,7 @@ def report(result: MbReadoutResult, out_dir: Path | str) -> dict[str, Any]:
         dt_ms=np.array(prepared.config.dt_ms),
     )
     write_plots(result, prepared.reservoir, out_dir)
-    metrics = result.metrics
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    return metrics
+    return write_metrics(out_dir, result.metrics)
 
 
-def run(config: MbReadoutConfig, options: RunOptions) -> dict[str, Any]:
-    """Run ``mb-readout-v1`` and write its outputs: :func:`evaluate`, then :func:`report`.
-
-    Args:
-        config: The config.
-        options: Output folder and seed (video and progress do not apply).
-
-    Returns:
-        The metrics (also written to ``metrics.json``).
-
-    Raises:
-        ConfigError: On a bad config or seed, before anything is written.
-    """
-    return report(evaluate(config, options.seed), options.out_dir)
+run = run_of(evaluate, report)

@@ -32,7 +32,6 @@ seed is recorded but draws nothing.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,7 +50,7 @@ from locomotor.experiments.checks import (
 )
 from locomotor.experiments.config import ConfigError
 from locomotor.experiments.output import start_run
-from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.shape import run_of, write_metrics
 from locomotor.neural.encoders import (
     DEFAULT_RANGE_MV,
     StrainFilterMethod,
@@ -426,23 +425,7 @@ def report(result: StrainFilterResult, out_dir: Path | str) -> dict[str, Any]:
         ramp_steps=result.series.ramp_steps,
     )
     write_strain_plots(result, out_dir)
-    (out_dir / "metrics.json").write_text(json.dumps(result.metrics, indent=2, sort_keys=True)
-                                          + "\n")
-    return result.metrics
+    return write_metrics(out_dir, result.metrics)
 
 
-def run(config: SnsStrainFilterConfig, options: RunOptions) -> dict[str, Any]:
-    """Run ``sns-strain-filter-v1``: :func:`evaluate`, then :func:`report`.
-
-    Args:
-        config: The config.
-        options: Output folder and seed (the seed draws nothing; video and progress do not
-            apply).
-
-    Returns:
-        The metrics (also written to ``metrics.json``).
-
-    Raises:
-        ConfigError: On a bad config or seed, before anything is written.
-    """
-    return report(evaluate(config, options.seed), options.out_dir)
+run = run_of(evaluate, report)

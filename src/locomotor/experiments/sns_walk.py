@@ -24,7 +24,7 @@ from locomotor.control.sns.walker import SnsWalker, WalkerParams
 from locomotor.experiments.checks import warmup
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.registry import RunOptions
-from locomotor.experiments.walk_runs import WalkResult, run_walk, simulate_walk, start_walk_report
+from locomotor.experiments.shape import WalkResult, run_walk, simulate_walk, start_walk_report
 from locomotor.parameters import check_fields, param
 from locomotor.sim.loop import ClosedLoop, RunResult, check_duration, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model

@@ -1,24 +1,28 @@
-"""The shape every closed-loop walk experiment shares: evaluate in memory, then report.
+"""The shape every experiment shares: evaluate in memory, then report.
 
-``evaluate(config, seed)`` of a walk experiment builds and checks everything
-(``prepare``), walks, and measures; it writes nothing. ``report(result, out_dir)`` writes
-the run's files. ``run`` is the two with a progress bar and, on request, a video whose
-frames are taken while the walk runs.
+``evaluate(config, seed)`` builds and checks everything, simulates and measures; it writes
+nothing. ``report(result, out_dir)`` writes the run's files and returns the metrics.
+``run(config, options)``, what ``locomotor run`` calls, is the two (:func:`run_of`); for a
+closed-loop walk, with a progress bar and, on request, a video whose frames are taken while
+the walk runs (:func:`run_walk`).
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
-from locomotor.sim.loop import ClosedLoop, RunResult
-from locomotor.sim.model import HexapodModel
+
+if TYPE_CHECKING:  # annotations only: an experiment without a body imports no physics
+    from locomotor.sim.loop import ClosedLoop, RunResult
+    from locomotor.sim.model import HexapodModel
 
 
 class PreparedWalk(Protocol):
@@ -54,7 +58,7 @@ class WalkResult:
     seed: int
 
 
-Metrics = Callable[[Any, RunResult], dict[str, Any]]
+Metrics = Callable[[Any, "RunResult"], dict[str, Any]]
 
 
 def simulate_walk(
@@ -104,3 +108,28 @@ def run_walk(
     with ProgressBar(n_steps, enabled=options.progress, step_s=rates.control_dt) as bar:
         result = simulate(prepared, options.seed, progress=bar.update, on_sample=on_sample)
     return report(result, options.out_dir, video, notes)
+
+
+def write_metrics(out_dir: Path, metrics: dict[str, Any]) -> dict[str, Any]:
+    """Write ``metrics.json`` (sorted keys, strict JSON as the metrics are); the metrics."""
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    return metrics
+
+
+def run_of(
+    evaluate: Callable[[Any, int], Any], report: Callable[[Any, Path], dict[str, Any]],
+) -> Callable[[Any, RunOptions], dict[str, Any]]:
+    """The ``run(config, options)`` of an experiment that is ``evaluate`` then ``report``.
+
+    For experiments without a progress bar or a video; the seed and folder come from the
+    options.
+    """
+    def run(config: Any, options: RunOptions) -> dict[str, Any]:
+        """Evaluate ``config`` with the options' seed, then report into their folder.
+
+        Raises:
+            ConfigError: On a bad config or seed, before anything is written.
+        """
+        return report(evaluate(config, options.seed), options.out_dir)
+
+    return run
