@@ -210,3 +210,33 @@ def test_every_experiments_default_config_comes_back_from_its_json_equal():
         text = json.dumps(to_jsonable(config))
         assert config_from_jsonable(type(config), json.loads(text)) == config, experiment.id
         assert len(format_config_tree(config).splitlines()) == len(config_keys(config))
+
+
+def test_a_config_file_is_a_runs_config_json_or_a_config_alone(tmp_path):
+    from locomotor.experiments.config import load_config_file
+
+    config = apply_overrides(ToyConfig(), ["controller.gain=3", "label=trot"], "toy")
+    written = tmp_path / "config.json"
+    written.write_text(json.dumps({"config": to_jsonable(config), "seed": 4}))
+    assert load_config_file(written, ToyConfig) == (config, 4)
+    alone = tmp_path / "alone.json"
+    alone.write_text(json.dumps({"controller": {"gain": 3}, "label": "trot"}))
+    assert load_config_file(alone, ToyConfig) == (config, None)
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    (None, r"--config .*missing.json: cannot be read"),
+    ("{not json", r"--config .*bad.json: expected a JSON config"),
+    ('{"config": {"controller": {"gain": 20}}, "seed": 1}',
+     r"--config .*bad.json: controller.gain = 20.0: expected a finite number in \[0, 10\]"),
+    ('{"config": {}, "seed": -1}', r"--config .*bad.json: seed = -1: expected an integer >= 0"),
+    ('{"label": "x", "speed": 2}', r"--config .*bad.json: speed: ToyConfig has no key 'speed'"),
+])
+def test_a_bad_config_file_is_refused_naming_the_file_and_key(tmp_path, text, message):
+    from locomotor.experiments.config import load_config_file
+
+    path = tmp_path / ("missing.json" if text is None else "bad.json")
+    if text is not None:
+        path.write_text(text)
+    with pytest.raises(ConfigError, match=message):
+        load_config_file(path, ToyConfig)

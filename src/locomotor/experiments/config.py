@@ -299,3 +299,38 @@ def to_jsonable(value: Any) -> Any:
     if hasattr(value, "item") and callable(value.item):
         return value.item()
     return value
+
+
+def load_config_file(path: Any, cls: type) -> tuple[Any, int | None]:
+    """The config (of class ``cls``) and seed in a JSON file, for ``--config FILE``.
+
+    The file is either what a run writes as its ``config.json``, ``{"config": {...},
+    "seed": N}``, or a config object alone (no seed). Keys left out keep their defaults.
+
+    Returns:
+        ``(config, seed)``; ``seed`` None when the file holds none.
+
+    Raises:
+        ConfigError: The file cannot be read or is not JSON, or a key or value is wrong;
+            the message names the file and the dotted key.
+    """
+    from pathlib import Path
+
+    file = Path(path)
+    try:
+        data = json.loads(file.read_text())
+    except OSError as error:
+        raise ConfigError(f"--config {file}: cannot be read ({error.strerror or error})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ConfigError(f"--config {file}: expected a JSON config ({error})") from None
+    seed = None
+    if isinstance(data, dict) and set(data) <= {"config", "seed"} and "config" in data:
+        seed = data.get("seed")
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)
+                                 or seed < 0):
+            raise ConfigError(f"--config {file}: seed = {seed!r}: expected an integer >= 0")
+        data = data["config"]
+    try:
+        return config_from_jsonable(cls, data), seed
+    except ConfigError as error:
+        raise ConfigError(f"--config {file}: {error}") from None
