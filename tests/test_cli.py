@@ -471,37 +471,72 @@ def test_overwrite_removes_a_runs_subfolders_only_when_they_hold_only_its_files(
 # --------------------------------------------------------------------------------------------
 # Ctrl-C, progress off a terminal, and input that would run something other than asked for.
 # --------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("experiment_id", ["hexapod-cpg-v1", "sns-walk-v1"])
-def test_ctrl_c_exits_130_in_one_line_and_keeps_what_was_recorded(tmp_path, experiment_id):
+def interrupt_once_simulating(folder, *args):
+    """Run ``locomotor run ARGS`` in ``folder``; Ctrl-C once its first progress line came.
+
+    Returns:
+        ``(lines before the progress line, the progress line, the rest of stderr, status)``.
+    """
     import signal
     import subprocess
     import sys
 
     start = "import sys; from locomotor.cli import main; sys.exit(main(sys.argv[1:]))"
     process = subprocess.Popen(
-        [sys.executable, "-c", start, "run", experiment_id, "--out", "run", "--set",
-         "duration=600", "--set", "warmup_s=0"],
-        cwd=tmp_path, stderr=subprocess.PIPE, text=True,
+        [sys.executable, "-c", start, "run", *args], cwd=folder, stderr=subprocess.PIPE,
+        text=True,
         # A shell without job control starts background jobs with SIGINT ignored, and a
         # child inherits that: restore the default so that Python turns it into Ctrl-C.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    before = []
     try:
-        # Lines before the first progress line (e.g. what is being compiled) are skipped:
-        # once the progress line comes, it is simulating.
+        # Lines before the first progress line (e.g. what is being compiled, the stage) are
+        # kept apart: once the progress line comes, it is simulating.
         progress = process.stderr.readline()
         while progress and "s simulated" not in progress:
+            before.append(progress)
             progress = process.stderr.readline()
         process.send_signal(signal.SIGINT)
         rest = process.stderr.read()
         code = process.wait(timeout=120)
     finally:
         process.kill()
-    assert progress.startswith(f"{experiment_id}: ") and "/ 600.0 s simulated" in progress
+    return before, progress, rest, code
+
+
+def assert_one_interrupted_line(rest, code, experiment_id):
     assert code == 130, rest
     assert "Traceback" not in rest
     lines = rest.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"locomotor: {experiment_id} interrupted at t")
     assert "what was recorded until then is in run" in lines[0]
+
+
+def test_ctrl_c_in_walknet_compare_keeps_and_measures_the_arms_that_walked(tmp_path):
+    _, progress, rest, code = interrupt_once_simulating(
+        tmp_path, "walknet-compare-v1", "--out", "run", "--set", "duration=300",
+        "--set", "warmup_s=0.5")
+    assert "/ 1200.0 s simulated" in progress  # four arms of 300 s, one after the other
+    assert_one_interrupted_line(rest, code, "walknet-compare-v1")
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["interrupted"] is True
+    # Stopped in the first arm: it is measured over what it walked; no later arm started.
+    first = metrics["arms"]["rules_off"]
+    assert 0 < first["sim_seconds"] < 300 and first["speed_bl_per_s"] > 0
+    assert [metrics["arms"][arm] for arm in ("rules_on", "attitude_off", "attitude_on")] \
+        == [None, None, None]
+    assert metrics["tcs_rules_off"] == first["tcs"] and metrics["tcs_rules_on"] is None
+    assert metrics["rms_roll_reduction"] is None
+    assert (tmp_path / "run" / "rules_off_events.json").exists()
+    assert not (tmp_path / "run" / "rules_comparison.png").exists()  # it needs both arms
+
+
+@pytest.mark.parametrize("experiment_id", ["hexapod-cpg-v1", "sns-walk-v1"])
+def test_ctrl_c_exits_130_in_one_line_and_keeps_what_was_recorded(tmp_path, experiment_id):
+    _, progress, rest, code = interrupt_once_simulating(
+        tmp_path, experiment_id, "--out", "run", "--set", "duration=600", "--set", "warmup_s=0")
+    assert progress.startswith(f"{experiment_id}: ") and "/ 600.0 s simulated" in progress
+    assert_one_interrupted_line(rest, code, experiment_id)
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert metrics["interrupted"] is True and metrics["unstable"] is None
     assert 0 < metrics["sim_seconds"] < 600
@@ -509,6 +544,30 @@ def test_ctrl_c_exits_130_in_one_line_and_keeps_what_was_recorded(tmp_path, expe
         assert series["time"][-1] == pytest.approx(metrics["sim_seconds"])
     # Measured over what was recorded: the walk went forward.
     assert metrics["speed_m_per_s"] > 0
+
+
+def test_ctrl_c_in_walknets_learning_walk_keeps_and_measures_that_walk(tmp_path):
+    """Stopped in the real-sensor walk the virtual sensors learn from: that walk is written
+    and measured, the metrics say where the run was stopped, and nothing was learned."""
+    before, progress, rest, code = interrupt_once_simulating(
+        tmp_path, "walknet-v1", "--out", "run", "--set", "sensors=virtual",
+        "--set", "learn_s=600", "--set", "duration=2", "--set", "warmup_s=0.5")
+    # The learning walk is named as it starts, and the progress line comes in it.
+    assert any("on the real sensors, for the virtual sensors to learn from" in line
+               for line in before), before
+    assert "/ 602.0 s simulated" in progress
+    assert_one_interrupted_line(rest, code, "walknet-v1")
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["interrupted"] is True and metrics["interrupted_in"] == "learning_walk"
+    assert metrics["unstable"] is None and metrics["virtual_sensors"] is None
+    assert 0 < metrics["sim_seconds"] < 600
+    with np.load(tmp_path / "run" / "timeseries.npz") as series:
+        assert series["time"][-1] == pytest.approx(metrics["sim_seconds"])
+    events = json.loads((tmp_path / "run" / "events.json").read_text())
+    # The networks' events up to the stop (a step stopped after its control, before its
+    # physics, has logged its events at the end of that control step).
+    assert events and max(t for t, _, _ in events) <= metrics["sim_seconds"] + 1e-3
+    assert metrics["speed_bl_per_s"] > 0  # the real-sensor walk went forward
 
 
 class FakeClock:
@@ -632,3 +691,92 @@ def test_an_out_that_cannot_be_created_is_refused_in_one_line(tmp_path, out):
     line = error_line(stderr)
     assert f"--out {out}: cannot be written" in line and "expected a folder" in line
     assert list(tmp_path.iterdir()) == []
+
+
+class FakeTerminal:
+    """A text stream that says it is a terminal, and the screen its output would leave.
+
+    The screen knows what a progress bar uses: a carriage return goes back to the start of
+    the line, which is then written over; a newline starts the next line.
+    """
+
+    def __init__(self):
+        self.written = []
+
+    def write(self, text):
+        self.written.append(text)
+        return len(text)
+
+    def flush(self):
+        pass
+
+    def isatty(self):
+        return True
+
+    def screen(self):
+        lines, column = [[]], 0
+        for char in "".join(self.written):
+            assert char != "\x1b", "no cursor moves expected of a bar at position 0"
+            if char == "\r":
+                column = 0
+            elif char == "\n":
+                lines.append([])
+                column = 0
+            else:
+                line = lines[-1]
+                line[column:column + 1] = [char]
+                column += 1
+        return ["".join(line).rstrip() for line in lines]
+
+
+def test_a_compilation_announced_under_a_bar_gets_a_line_of_its_own():
+    """A kernel compiled while a tqdm bar shows on the terminal: its announcement is a whole
+    line of the screen, and the bar is drawn again below it, intact."""
+    import numba
+    from tqdm import tqdm
+
+    from locomotor.sim.jit import compiles_announced
+
+    terminal = FakeTerminal()
+
+    @numba.njit(cache=False)  # compiled here, for this test: never found in a cache
+    def twice(x):
+        return 2 * x
+
+    bar = tqdm(total=10, file=terminal, ncols=60, leave=False, mininterval=0, miniters=1,
+               bar_format="{desc} {n}/{total}", desc="walking")
+    try:
+        bar.update(3)
+        with compiles_announced(terminal):
+            assert twice(21) == 42
+        bar.update(1)
+        screen = terminal.screen()
+    finally:
+        bar.close()
+    announced = [line for line in screen if "compiling the kernels of" in line]
+    assert len(announced) == 1 and announced[0].startswith("locomotor: compiling"), screen
+    assert announced[0].endswith("later runs load them from the disk cache)..."), screen
+    assert screen[-1] == "walking 4/10", screen  # the bar, below the line, not overwritten
+
+
+@pytest.mark.parametrize("quiet_first", [False, True])
+def test_a_stage_is_named_at_its_start_or_only_once_it_lasts(monkeypatch, capsys, quiet_first):
+    import time
+
+    from locomotor.experiments import output
+    from locomotor.sim import jit
+
+    monkeypatch.setattr(jit, "BEAT_S", 0.05)
+    with output.watch_run(label="walknet-compare-v1", progress=True):
+        with output.stage("building the four arms", quiet_first=quiet_first):
+            time.sleep(0.3)
+        with output.stage("quick", quiet_first=quiet_first):
+            pass
+    lines = capsys.readouterr().err.splitlines()
+    named = "walknet-compare-v1: building the four arms"
+    # The start line, unless quiet; then a line every beat while the stage lasts.
+    assert (lines[0] == named) is not quiet_first
+    beats = [line for line in lines if line.startswith(f"{named} (") and line.endswith(" s)")]
+    assert len(beats) >= 3
+    # A quick quiet stage (a refusal found in it is the command's one line) says nothing.
+    assert ("walknet-compare-v1: quick" in lines) is not quiet_first

@@ -271,3 +271,24 @@ def test_a_short_campaign_learns_a_climb_and_its_memory_then_climbs(tmp_path):
     # learned, it climbs and stays on the step.
     assert tests["none"]["climbs"] == 0
     assert tests[memory]["climbs"] == 1
+
+
+def test_the_stages_after_the_trials_are_named(tmp_path, capsys):
+    """Training the memory and writing the plots come after the last trial's progress line,
+    each named as it starts (a log never goes silent through them)."""
+    from locomotor.cli import main
+
+    out = tmp_path / "tiny"
+    code = main(["run", "climb-learn-v1", "--out", str(out), "--set", "trials=1",
+                 "--set", "max_events=1", "--set", "attempt_cycles=1",
+                 "--set", "extend_memory=builtin:0.9mm", "--set", "memory_epochs=20"])
+    assert code == 0
+    lines = capsys.readouterr().err.splitlines()
+    stages = ["climb-learn-v1: training the memory on 1 climb (20 epochs)",
+              "climb-learn-v1: writing the plots"]
+    assert all(line in lines for line in stages), lines
+    # In this order, after the trials; the memory it names is the one written.
+    assert lines.index(stages[0]) < lines.index(stages[1])
+    assert all(not line.startswith("climb-learn-v1: 0 / 1") for line in
+               lines[lines.index(stages[0]):])
+    assert json.loads((out / "memory" / "memory.json").read_text())["epochs"] == 20

@@ -32,10 +32,10 @@ from typing import Any
 
 import numpy as np
 
-from locomotor.experiments.checks import at_least, positive_fields
+from locomotor.experiments.checks import at_least, count_fields, positive_fields
 from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
 from locomotor.experiments.hexapod_cpg import HexapodCpgStepConfig, prepare
-from locomotor.experiments.output import ProgressBar, start_run
+from locomotor.experiments.output import ProgressBar, stage, start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.learn.campaign import LogContents, OnStep, read_log_contents, run_campaign
 from locomotor.learn.climb_trial import ClimbTrial, TrialConfig
@@ -115,13 +115,6 @@ class ClimbSetup(ClimbApproach):
         positive_fields(self, ("step_height",))
 
 
-def _count(config: object, *names: str) -> None:
-    for name in names:
-        value = getattr(config, name)
-        if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
-            raise ConfigError(f"{name} = {value!r}: expected an integer >= 1")
-
-
 @dataclass(frozen=True)
 class ClimbLearnConfig(ClimbSetup):
     """Config of ``climb-learn-v1`` (the step and attempts: :class:`ClimbSetup`).
@@ -141,7 +134,7 @@ class ClimbLearnConfig(ClimbSetup):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _count(self, "trials", "max_events", "memory_epochs")
+        count_fields(self, ("trials", "max_events", "memory_epochs"))
         if self.extend_memory:
             try:
                 load_memory(self.extend_memory)
@@ -362,9 +355,9 @@ def write_plots(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: in
     return [*names, "best_profiles.png"]
 
 
-def learn_memory(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: int | None,
-                 seed: int) -> ClimbMemory | None:
-    """Train a memory on the best climb (and the extended memory's climbs); None if none."""
+def memory_examples(config: ClimbLearnConfig, trials: list[dict[str, Any]],
+                    best: int | None) -> list[ClimbExample]:
+    """The climbs a memory learns: the best one and the extended memory's, by height."""
     examples = list(load_memory(config.extend_memory).examples) if config.extend_memory \
         else []
     if best is not None:
@@ -372,9 +365,18 @@ def learn_memory(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: i
         values = tuple(v for phase in CLIMB_PARAMETERS for v in accepted[str(int(phase))])
         examples = [e for e in examples if e.height != config.step_height]
         examples.append(ClimbExample(config.step_height, values))
+    return sorted(examples, key=lambda e: e.height)
+
+
+def learn_memory(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: int | None,
+                 seed: int) -> ClimbMemory | None:
+    """Train a memory on the best climb (and the extended memory's climbs); None if none."""
+    examples = memory_examples(config, trials, best)
     if not examples:
         return None
-    return train_memory(sorted(examples, key=lambda e: e.height), seed, config.memory_epochs)
+    climbs = f"{len(examples)} climb{'s' if len(examples) > 1 else ''}"
+    with stage(f"training the memory on {climbs} ({config.memory_epochs} epochs)"):
+        return train_memory(examples, seed, config.memory_epochs)
 
 
 def run(config: ClimbLearnConfig, options: RunOptions) -> dict[str, Any]:
@@ -408,5 +410,6 @@ def run(config: ClimbLearnConfig, options: RunOptions) -> dict[str, Any]:
                 zip(CLIMB_PARAMETERS.values(), memory.values(config.step_height).values(),
                     strict=True) for p, v in zip(params, values, strict=True)},
         })
-    write_plots(config, summary.trials, summary.best, out_dir, memory)
+    with stage("writing the plots"):
+        write_plots(config, summary.trials, summary.best, out_dir, memory)
     return finish_run(out_dir, metrics, None, [])

@@ -24,12 +24,12 @@ from typing import Any
 import numpy as np
 
 from locomotor.bodies.hexapod import preset
-from locomotor.experiments.checks import positive_fields
-from locomotor.experiments.climb_learn import ClimbApproach, _count, trial_heartbeat
+from locomotor.experiments.checks import count_fields, positive_fields
+from locomotor.experiments.climb_learn import ClimbApproach, trial_heartbeat
 from locomotor.experiments.climb_plots import plot_joint_traces, plot_trajectories, trace_recorder
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.hexapod_cpg import HexapodCpgConfig, build_walker
-from locomotor.experiments.output import ProgressBar, start_run
+from locomotor.experiments.output import ProgressBar, stage, start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.learn.climb_trial import ClimbTrial
 from locomotor.learn.climbing import ClimbSensor, StepEdge
@@ -58,7 +58,7 @@ class ClimbStairsConfig(ClimbApproach):
     def __post_init__(self) -> None:
         super().__post_init__()
         positive_fields(self, ("tread",))
-        _count(self, "trials")
+        count_fields(self, ("trials",))
         if not self.heights or not all(isinstance(h, int | float) and math.isfinite(h) and h > 0
                                        for h in self.heights):
             raise ConfigError(f"heights = {self.heights!r}: expected riser heights > 0 m")
@@ -138,6 +138,7 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
     xs.append(edges[-1] + config.tread)
     zs.append(float(levels[-1]))
     title = f"trial {shown}: {stairs_climbed[shown]} of {n} stairs"
-    plot_trajectories(traces[shown], xs, zs, title, out_dir / "trajectories.png")
-    plot_joint_traces(traces[shown], title, out_dir / "joint_traces.png")
+    with stage("writing the plots"):
+        plot_trajectories(traces[shown], xs, zs, title, out_dir / "trajectories.png")
+        plot_joint_traces(traces[shown], title, out_dir / "joint_traces.png")
     return finish_run(out_dir, metrics, None, [])

@@ -26,10 +26,11 @@ from typing import Any
 
 import numpy as np
 
-from locomotor.experiments.climb_learn import ClimbSetup, _count, build_trial, trial_heartbeat
+from locomotor.experiments.checks import count_fields
+from locomotor.experiments.climb_learn import ClimbSetup, build_trial, trial_heartbeat
 from locomotor.experiments.climb_plots import plot_joint_traces, plot_trajectories, trace_recorder
 from locomotor.experiments.config import ConfigError, json_clean
-from locomotor.experiments.output import ProgressBar, start_run
+from locomotor.experiments.output import ProgressBar, stage, start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.learn.campaign import trial_record
 from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase
@@ -51,7 +52,7 @@ class ClimbTestConfig(ClimbSetup):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _count(self, "trials")
+        count_fields(self, ("trials",))
         if self.memory != "none":
             try:
                 memory = load_memory(self.memory)
@@ -109,7 +110,8 @@ def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:
     shown = next((i for i, r in enumerate(records) if r["climbed"]), 0)
     edge, height = config.step_distance, config.step_height
     title = f"trial {shown}: {'climbed' if records[shown]['climbed'] else 'did not climb'}"
-    plot_trajectories(traces[shown], [edge - 3e-3, edge, edge, edge + 5e-3],
-                      [0.0, 0.0, height, height], title, out_dir / "trajectories.png")
-    plot_joint_traces(traces[shown], title, out_dir / "joint_traces.png")
+    with stage("writing the plots"):
+        plot_trajectories(traces[shown], [edge - 3e-3, edge, edge, edge + 5e-3],
+                          [0.0, 0.0, height, height], title, out_dir / "trajectories.png")
+        plot_joint_traces(traces[shown], title, out_dir / "joint_traces.png")
     return finish_run(out_dir, metrics, None, [])

@@ -24,7 +24,7 @@ from types import TracebackType
 import mujoco
 
 from locomotor.experiments.config import ConfigError
-from locomotor.sim.jit import compile_seconds, heartbeat
+from locomotor.sim.jit import compile_seconds, heartbeat, write_line
 from locomotor.sim.loop import interrupted
 from locomotor.sim.video import VideoRecorder, VideoUnavailable
 
@@ -153,22 +153,41 @@ class ProgressBar:
 
 
 @contextlib.contextmanager
-def stage(text: str) -> Iterator[None]:
-    """Name on stderr a stage of seconds after the simulation (plots, video) while it runs.
+def stage(text: str, quiet_first: bool = False) -> Iterator[None]:
+    """Name on stderr a stage of seconds without progress of its own (plots, video) while it runs.
 
     The line comes at the start, and again every :data:`~locomotor.sim.jit.BEAT_S`
     seconds while the stage lasts, so that the command is never silent for long. Shown
     only inside a :func:`watch_run` with progress on (a library call stays quiet), and
     not after Ctrl-C: an interrupted run ends with the one line that says so.
+
+    Args:
+        text: What the stage does.
+        quiet_first: No line at the start, only the later ones: for a stage that checks
+            input (a refusal is then its one line) and is quick unless the machine is slow.
     """
     watch = _WATCH.get()
     if watch is None or not watch.progress or interrupted():
         yield
         return
     prefix = f"{watch.label}: " if watch.label else ""
-    print(f"{prefix}{text}", file=sys.stderr, flush=True)
+    if not quiet_first:
+        write_line(sys.stderr, f"{prefix}{text}")
     with heartbeat(sys.stderr, lambda elapsed: f"{prefix}{text} ({elapsed:.0f} s)"):
         yield
+
+
+def say(text: str) -> None:
+    """Name on stderr, in one line, the stage a run enters (one with progress of its own).
+
+    Shown, like :func:`stage`, only inside a :func:`watch_run` with progress on, and not
+    after Ctrl-C; the line passes a progress bar shown on a terminal without breaking it.
+    """
+    watch = _WATCH.get()
+    if watch is None or not watch.progress or interrupted():
+        return
+    prefix = f"{watch.label}: " if watch.label else ""
+    write_line(sys.stderr, f"{prefix}{text}")
 
 
 def attach_video(

@@ -461,7 +461,8 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
 
     Writes ``config.json``, ``model.xml``, ``metrics.json``, ``timeseries.npz``,
     ``events.json`` (the networks' event log) and PNG plots; ``options.video`` adds
-    ``video.mp4``.
+    ``video.mp4``. With virtual sensors, a learning walk that goes unstable or is stopped
+    by Ctrl-C ends the run: what it recorded is written and measured in their place.
     """
     from locomotor.experiments.output import ProgressBar, attach_video
 
@@ -470,33 +471,61 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
     (out_dir / "model.xml").write_text(prepared.hexapod.xml)
     video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video,
                                            full=options.video_full)
-    learning = None
     total = config.duration + (config.learn_s if config.sensors is Sensors.VIRTUAL else 0.0)
     with ProgressBar(config.rates().control_steps(total), enabled=options.progress,
                      step_s=config.rates().control_dt) as bar:
-        if config.sensors is Sensors.VIRTUAL:
-            learned = learning_walk(prepared, options.seed, bar.update)
-            if learned.unstable is not None:
-                return _finish_unstable_learning(prepared, learned, out_dir, video, notes)
-            virtual, learning = learn_from_walk(prepared, learned)
-            prepared.controller.virtual = virtual
-        result = prepared.loop.run(config.duration, np.random.default_rng(options.seed),
-                                   progress=bar.update, on_sample=on_sample)
+        result, learning = _walks(prepared, options.seed, bar.update, on_sample)
+    if config.sensors is Sensors.VIRTUAL and learning is None:
+        return _finish_learning_walk(prepared, result, out_dir, video, notes)
     return _finish(prepared, result, learning, out_dir, video, notes)
 
 
-def _finish_unstable_learning(
+def _walks(
+    prepared: PreparedWalknet, seed: int, progress: Any, on_sample: Any
+) -> tuple[RunResult, dict[str, Any] | None]:
+    """The run's walks: ``(last walk, learning metrics)``.
+
+    With virtual sensors, a learning walk that went unstable or was stopped by Ctrl-C is
+    the last walk, and the learning metrics are None: nothing was learned.
+    """
+    from locomotor.experiments.output import say
+
+    config = prepared.config
+    if config.sensors is Sensors.VIRTUAL:
+        say(f"walking learn_s = {config.learn_s:g} s on the real sensors, for the virtual "
+            "sensors to learn from")
+        learned = learning_walk(prepared, seed, progress)
+        if learned.unstable is not None or learned.interrupted:
+            return learned, None
+        say(f"learning that walk's event timing into the virtual sensors, then walking "
+            f"duration = {config.duration:g} s on them, the real sensors disconnected")
+        virtual, learning = learn_from_walk(prepared, learned)
+        prepared.controller.virtual = virtual
+    else:
+        learning = None
+    result = prepared.loop.run(config.duration, np.random.default_rng(seed),
+                               progress=progress, on_sample=on_sample)
+    return result, learning
+
+
+def _finish_learning_walk(
     prepared: PreparedWalknet, learned: RunResult, out_dir: Path, video: Any, notes: list[str]
 ) -> dict[str, Any]:
-    """End a run whose learning walk went unstable like any unstable run.
+    """End a run whose learning walk went unstable, or was stopped by Ctrl-C.
 
     What the learning walk recorded is written as the run's ``timeseries.npz`` and
-    ``events.json``, and measured; ``unstable`` says when and in which walk.
+    ``events.json``, and measured (the real-sensor walk's gait). An unstable walk ends
+    like any unstable run: ``unstable`` says when and in which walk (``unstable_in``).
+    An interrupted one says in which walk it was stopped (``interrupted_in``); its
+    ``virtual_sensors`` is null, since nothing was learned and the virtual-sensor walk
+    never started.
     """
-    assert learned.unstable is not None
-    message = learning_unstable_message(learned.unstable, prepared.config.learn_s)
     metrics = _finish(prepared, learned, None, out_dir, video, notes)
-    metrics.update(unstable=message, unstable_in="learning_walk")
+    if learned.unstable is not None:
+        message = learning_unstable_message(learned.unstable, prepared.config.learn_s)
+        metrics.update(unstable=message, unstable_in="learning_walk")
+    else:
+        metrics.update(interrupted_in="learning_walk", virtual_sensors=None)
     (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     return metrics
 
@@ -509,19 +538,20 @@ def _finish(
     from locomotor.experiments.output import finish_run, stage
 
     config = prepared.config
-    result.recording.save(str(out_dir / "timeseries.npz"))
-    metrics = walk_metrics(prepared, result)
-    metrics["sensors"] = config.sensors.value
-    if learning is not None:
-        metrics["virtual_sensors"] = learning
-        real_speed = learning["real_sensor_path_speed_bl_per_s"]
-        if real_speed and metrics.get("path_speed_bl_per_s") is not None:
-            metrics["path_speed_ratio_virtual_to_real"] = (
-                metrics["path_speed_bl_per_s"] / real_speed
-            )
-    (out_dir / "events.json").write_text(json.dumps(
-        [[round(t, 9), leg, code] for t, leg, code in prepared.controller.events]) + "\n")
-    with stage("writing the plots"):
+    # The metrics take seconds of a long walk, as the plots do: one stage names both.
+    with stage("measuring the walk and writing the plots"):
+        result.recording.save(str(out_dir / "timeseries.npz"))
+        metrics = walk_metrics(prepared, result)
+        metrics["sensors"] = config.sensors.value
+        if learning is not None:
+            metrics["virtual_sensors"] = learning
+            real_speed = learning["real_sensor_path_speed_bl_per_s"]
+            if real_speed and metrics.get("path_speed_bl_per_s") is not None:
+                metrics["path_speed_ratio_virtual_to_real"] = (
+                    metrics["path_speed_bl_per_s"] / real_speed
+                )
+        (out_dir / "events.json").write_text(json.dumps(
+            [[round(t, 9), leg, code] for t, leg, code in prepared.controller.events]) + "\n")
         write_plots(prepared, result, out_dir)
     return finish_run(out_dir, metrics, video, notes)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -32,7 +33,7 @@ from locomotor.experiments.walknet import (
     prepare,
     walk_metrics,
 )
-from locomotor.sim.loop import RunResult
+from locomotor.sim.loop import RunResult, interrupted
 
 ARMS = ("rules_off", "rules_on", "attitude_off", "attitude_on")
 
@@ -169,50 +170,134 @@ def _reduction(off: float | None, on: float | None) -> float | None:
     return 1.0 - on / off
 
 
-def run(config: WalknetCompareConfig, options: RunOptions) -> dict[str, Any]:
-    """Run the four arms and write their outputs.
+@dataclass
+class CompareResult:
+    """What :func:`evaluate` gives: the arms that walked, measured; nothing written.
 
-    Writes ``metrics.json`` (every arm's metrics and the comparisons),
-    ``rules_comparison.png``, ``attitude_comparison.png`` and each arm's event log.
+    Attributes:
+        config: The config.
+        seed: The seed every arm walked with.
+        prepared: Every arm's prepared walk.
+        runs: The run of each arm that walked (all four, unless Ctrl-C stopped the job: then
+            the arms before it, and the one it stopped, with what that one recorded).
+        metrics: Every arm's metrics (None for an arm that did not walk) and the
+            comparisons (None where an arm they need is missing).
     """
-    from locomotor.experiments.output import ProgressBar
 
-    prepared = {arm: prepare(config.arm(arm)) for arm in ARMS}
-    out_dir = start_run(options.out_dir, config, options.seed)
-    runs: dict[str, tuple[PreparedWalknet, RunResult]] = {}
-    steps = prepared[ARMS[0]].config.rates().control_steps(config.duration)
-    with ProgressBar(len(ARMS) * steps, enabled=options.progress) as bar:
-        for arm in ARMS:
-            result = prepared[arm].loop.run(config.duration, np.random.default_rng(options.seed),
-                                            progress=bar.update)
-            runs[arm] = (prepared[arm], result)
-            (out_dir / f"{arm}_events.json").write_text(json.dumps(
-                [[round(t, 9), leg, code] for t, leg, code in prepared[arm].controller.events]))
-    arms = {arm: walk_metrics(*runs[arm]) for arm in ARMS}
-    _plot_rules(runs, config, out_dir / "rules_comparison.png")
-    _plot_attitude(runs, out_dir / "attitude_comparison.png")
-    off, on = arms["attitude_off"], arms["attitude_on"]
-    metrics = {
+    config: WalknetCompareConfig
+    seed: int
+    prepared: dict[str, PreparedWalknet]
+    runs: dict[str, RunResult]
+    metrics: dict[str, Any]
+
+
+def prepare_arms(config: WalknetCompareConfig) -> dict[str, PreparedWalknet]:
+    """Build and check the four arms (raises ConfigError on bad input)."""
+    from locomotor.experiments.output import stage
+
+    # Four models to build (seconds): a slow start is seen to go on, yet bad input found
+    # here stays the one line that names it.
+    with stage("building the four arms", quiet_first=True):
+        return {arm: prepare(config.arm(arm)) for arm in ARMS}
+
+
+def evaluate(config: WalknetCompareConfig, seed: int = 0) -> CompareResult:
+    """Walk the four arms in memory and compare them."""
+    return simulate(config, prepare_arms(config), seed)
+
+
+def simulate(
+    config: WalknetCompareConfig, prepared: dict[str, PreparedWalknet], seed: int,
+    progress: Callable[[int], None] | None = None,
+) -> CompareResult:
+    """:func:`evaluate` of prepared arms, with a progress hook (control steps of all arms).
+
+    A Ctrl-C (inside :func:`~locomotor.sim.loop.keep_on_interrupt`) ends the arm that is
+    walking with what it recorded, and no later arm starts.
+    """
+    from locomotor.experiments.output import stage
+
+    runs: dict[str, RunResult] = {}
+    for arm in ARMS:
+        if interrupted():
+            break
+        runs[arm] = prepared[arm].loop.run(config.duration, np.random.default_rng(seed),
+                                           progress=progress)
+    with stage(f"measuring the {'four walks' if len(runs) == len(ARMS) else 'walks'}"):
+        arms = {arm: walk_metrics(prepared[arm], runs[arm]) if arm in runs else None
+                for arm in ARMS}
+    return CompareResult(config, seed, prepared, runs, comparison_metrics(arms, seed))
+
+
+def comparison_metrics(arms: dict[str, dict[str, Any] | None], seed: int) -> dict[str, Any]:
+    """Every arm's metrics and the comparisons of the two pairs."""
+    def metric(arm: str, key: str) -> Any:
+        return None if arms[arm] is None else arms[arm].get(key)
+
+    return {
         "arms": arms,
-        "phase_drift_cycles_rules_off": arms["rules_off"].get("phase_drift_cycles"),
-        "phase_drift_cycles_rules_on": arms["rules_on"].get("phase_drift_cycles"),
-        "max_tripod_phase_error_rules_off": arms["rules_off"].get("max_tripod_phase_error"),
-        "max_tripod_phase_error_rules_on": arms["rules_on"].get("max_tripod_phase_error"),
-        "tcs_rules_off": arms["rules_off"].get("tcs"),
-        "tcs_rules_on": arms["rules_on"].get("tcs"),
-        "rms_roll_reduction": _reduction(off.get("rms_roll_deg"), on.get("rms_roll_deg")),
-        "rms_pitch_reduction": _reduction(off.get("rms_pitch_deg"), on.get("rms_pitch_deg")),
+        "phase_drift_cycles_rules_off": metric("rules_off", "phase_drift_cycles"),
+        "phase_drift_cycles_rules_on": metric("rules_on", "phase_drift_cycles"),
+        "max_tripod_phase_error_rules_off": metric("rules_off", "max_tripod_phase_error"),
+        "max_tripod_phase_error_rules_on": metric("rules_on", "max_tripod_phase_error"),
+        "tcs_rules_off": metric("rules_off", "tcs"),
+        "tcs_rules_on": metric("rules_on", "tcs"),
+        "rms_roll_reduction": _reduction(metric("attitude_off", "rms_roll_deg"),
+                                         metric("attitude_on", "rms_roll_deg")),
+        "rms_pitch_reduction": _reduction(metric("attitude_off", "rms_pitch_deg"),
+                                          metric("attitude_on", "rms_pitch_deg")),
         # About level, a constant tilt removed counts as levelling; about the mean it does
         # not, so both are reported, and the mean tilt of each arm beside them.
-        "rms_roll_about_mean_reduction": _reduction(off.get("rms_roll_about_mean_deg"),
-                                                    on.get("rms_roll_about_mean_deg")),
-        "rms_pitch_about_mean_reduction": _reduction(off.get("rms_pitch_about_mean_deg"),
-                                                     on.get("rms_pitch_about_mean_deg")),
-        **{f"{key}_{arm}": arms[arm].get(key)
+        "rms_roll_about_mean_reduction": _reduction(
+            metric("attitude_off", "rms_roll_about_mean_deg"),
+            metric("attitude_on", "rms_roll_about_mean_deg")),
+        "rms_pitch_about_mean_reduction": _reduction(
+            metric("attitude_off", "rms_pitch_about_mean_deg"),
+            metric("attitude_on", "rms_pitch_about_mean_deg")),
+        **{f"{key}_{arm}": metric(arm, key)
            for arm in ("attitude_off", "attitude_on")
            for key in ("rms_roll_deg", "rms_pitch_deg", "rms_roll_about_mean_deg",
                        "rms_pitch_about_mean_deg", "mean_roll_deg", "mean_pitch_deg")},
-        "seed": options.seed,
+        "seed": seed,
     }
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+
+
+def report(result: CompareResult, out_dir: Path | str) -> dict[str, Any]:
+    """Write the comparison's files into ``out_dir``; its metrics.
+
+    Writes ``metrics.json`` (every arm's metrics and the comparisons), each arm's event
+    log, ``rules_comparison.png`` and ``attitude_comparison.png`` (each once both of its
+    arms walked).
+    """
+    from locomotor.experiments.output import finish_run, stage
+
+    folder = start_run(out_dir, result.config, result.seed)
+    for arm in result.runs:
+        (folder / f"{arm}_events.json").write_text(json.dumps(
+            [[round(t, 9), leg, code] for t, leg, code in result.prepared[arm].controller.events]))
+    walked = {arm: (result.prepared[arm], run) for arm, run in result.runs.items()}
+    with stage("writing the plots"):
+        if {"rules_off", "rules_on"} <= set(walked):
+            _plot_rules(walked, result.config, folder / "rules_comparison.png")
+        if {"attitude_off", "attitude_on"} <= set(walked):
+            _plot_attitude(walked, folder / "attitude_comparison.png")
+    return finish_run(folder, dict(result.metrics), None, [])
+
+
+def run(config: WalknetCompareConfig, options: RunOptions) -> dict[str, Any]:
+    """Run the four arms and write their outputs: :func:`evaluate`, then :func:`report`.
+
+    Returns:
+        The metrics without the arms' own (``metrics.json`` holds them all).
+    """
+    from locomotor.experiments.output import ProgressBar
+
+    prepared = prepare_arms(config)
+    rates = prepared[ARMS[0]].config.rates()
+    steps = rates.control_steps(config.duration)
+    # Simulated seconds of the four arms together, one after the other.
+    with ProgressBar(len(ARMS) * steps, enabled=options.progress,
+                     step_s=rates.control_dt) as bar:
+        result = simulate(config, prepared, options.seed, progress=bar.update)
+    metrics = report(result, options.out_dir)
     return {k: v for k, v in metrics.items() if k != "arms"}

@@ -8,6 +8,8 @@ does not. A listener installed at import adds up the compile time of the process
 span as a difference. With :func:`announce_compiles` a compilation also says, on stderr,
 which kernels it compiles, because it can take tens of seconds with no other output,
 and says it again every :data:`BEAT_S` seconds while it lasts (:func:`heartbeat`).
+These lines may come while a progress bar is shown on the terminal (a kernel first used
+part-way through a run): :func:`write_line` prints them past it.
 """
 
 from __future__ import annotations
@@ -23,6 +25,29 @@ from numba.core import event
 
 BEAT_S = 4.0
 """Seconds between the lines of a long silent stage: a user sees one at least every 5 s."""
+
+
+def write_line(stream: TextIO, text: str) -> None:
+    """Print ``text`` as a line of its own on ``stream``, past any progress bar shown there.
+
+    A tqdm bar on a terminal redraws its line in place: a line printed beside it would be
+    appended to the bar and then half overwritten by its next redraw. tqdm's own write
+    clears the bars of the stream, prints the line and redraws them below it. Without
+    tqdm imported no bar can be shown, and nothing is imported for it.
+    """
+    tqdm = sys.modules.get("tqdm")
+    if tqdm is not None and getattr(tqdm, "tqdm", None) is not None and _is_terminal(stream):
+        tqdm.tqdm.write(text, file=stream)
+        stream.flush()
+    else:
+        print(text, file=stream, flush=True)
+
+
+def _is_terminal(stream: TextIO) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):  # not a file, or one closed since
+        return False
 
 
 @contextlib.contextmanager
@@ -41,7 +66,7 @@ def heartbeat(stream: TextIO, line: Callable[[float], str],
 
     def beat() -> None:
         while not done.wait(interval):
-            print(line(time.perf_counter() - started), file=stream, flush=True)
+            write_line(stream, line(time.perf_counter() - started))
 
     thread = threading.Thread(target=beat, name="locomotor-heartbeat", daemon=True)
     thread.start()
@@ -93,7 +118,7 @@ class _CompileClock(event.Listener):
             else:
                 text = f"locomotor: compiling the kernels of {module}..."
             self.announced.add(module)
-            print(text, file=self.announce_to, flush=True)
+            write_line(self.announce_to, text)
         self._beat = contextlib.ExitStack()
         self._beat.enter_context(heartbeat(
             self.announce_to, lambda elapsed: f"locomotor: still compiling {module} "
