@@ -565,8 +565,9 @@ def test_ctrl_c_in_walknets_learning_walk_keeps_and_measures_that_walk(tmp_path)
         assert series["time"][-1] == pytest.approx(metrics["sim_seconds"])
     events = json.loads((tmp_path / "run" / "events.json").read_text())
     # The networks' events up to the stop (a step stopped after its control, before its
-    # physics, has logged its events at the end of that control step).
-    assert events and max(t for t, _, _ in events) <= metrics["sim_seconds"] + 1e-3
+    # physics, has logged its events at the end of that control step: one 1 ms step on,
+    # give or take the rounding of the times).
+    assert events and max(t for t, _, _ in events) <= metrics["sim_seconds"] + 1e-3 + 1e-9
     assert metrics["speed_bl_per_s"] > 0  # the real-sensor walk went forward
 
 

@@ -179,16 +179,18 @@ def _main(argv: list[str] | None) -> int:
     _select_gl_backend()
     args = _parser().parse_args(argv)
     from locomotor.experiments.config import to_jsonable
-    from locomotor.experiments.registry import experiments, get
+    from locomotor.experiments.registry import EntryPointError, get, specs
 
-    if args.command == "list":
-        for experiment_id, experiment in experiments().items():
-            print(f"{experiment_id:24s} {experiment.description}")
+    if args.command == "list":  # from the registry's records: no experiment is imported
+        for experiment_id, spec in specs().items():
+            print(f"{experiment_id:24s} {spec.description}")
         return EXIT_OK
     try:
         experiment = get(args.id)
     except ConfigError as error:
         return _fail(str(error))
+    except EntryPointError as error:  # the registration is broken, not the input
+        return _run_failed(args.id, error, None)
     if args.command == "show":
         print(json.dumps(to_jsonable(experiment.default_config), indent=2))
         return EXIT_OK

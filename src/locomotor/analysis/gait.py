@@ -59,13 +59,15 @@ __all__ = [
     "tcs_episodes",
     "tcs_summary",
     "tripod_coordination_strength",
+    "validate_contacts",
+    "validate_positive",
 ]
 
 
 # --------------------------------------------------------------------------- validation
 
 
-def _validate_contacts(contacts: np.ndarray, name: str = "contacts") -> np.ndarray:
+def validate_contacts(contacts: np.ndarray, name: str = "contacts") -> np.ndarray:
     """Return ``contacts`` as a 2-D bool array, or raise ValueError."""
     array = np.asarray(contacts)
     if array.ndim != 2 or array.shape[0] < 1 or array.shape[1] < 1:
@@ -101,7 +103,7 @@ def _as_bool(array: np.ndarray, name: str) -> np.ndarray:
     return array.astype(bool)
 
 
-def _validate_positive(value: float, name: str) -> float:
+def validate_positive(value: float, name: str) -> float:
     """Return ``value`` as a float if it is finite and > 0, else raise ValueError."""
     try:
         number = float(value) if np.ndim(value) == 0 else float("nan")
@@ -176,7 +178,7 @@ def _validate_series(values: np.ndarray, name: str) -> np.ndarray:
 def _duration(times_or_dt: float | np.ndarray, n_samples: int) -> float:
     """Return the recording duration from a sample interval or an array of sample times."""
     if np.ndim(times_or_dt) == 0:
-        return (n_samples - 1) * _validate_positive(times_or_dt, "times_or_dt")
+        return (n_samples - 1) * validate_positive(times_or_dt, "times_or_dt")
     times = np.asarray(times_or_dt, dtype=float)
     if times.shape != (n_samples,):
         raise ValueError(
@@ -264,7 +266,7 @@ def duty_factor(contacts: np.ndarray) -> np.ndarray:
     Raises:
         ValueError: If ``contacts`` is not a 2-D bool (or 0/1) array.
     """
-    table = _validate_contacts(contacts)
+    table = validate_contacts(contacts)
     return np.array([_leg_duty_factor(table[:, leg]) for leg in range(table.shape[1])])
 
 
@@ -381,8 +383,8 @@ def leg_phase_series(
         ValueError: On malformed ``contacts``, non-positive ``dt`` or an out-of-range
             ``reference``.
     """
-    table = _validate_contacts(contacts)
-    step = _validate_positive(dt, "dt")
+    table = validate_contacts(contacts)
+    step = validate_positive(dt, "dt")
     reference = _validate_leg_index(reference, table.shape[1], "reference")
     cycles = step_cycles(table[:, reference])
     series = np.full((cycles.shape[0], table.shape[1]), np.nan)
@@ -398,8 +400,8 @@ def _reference_phases(
     contacts: np.ndarray, dt: float, reference: int
 ) -> tuple[np.ndarray, list[np.ndarray]]:
     """Return the reference cycles and, per leg, the phases of all its touch-downs in them."""
-    table = _validate_contacts(contacts)
-    _validate_positive(dt, "dt")
+    table = validate_contacts(contacts)
+    validate_positive(dt, "dt")
     reference = _validate_leg_index(reference, table.shape[1], "reference")
     cycles = step_cycles(table[:, reference])
     phases = []
@@ -465,8 +467,8 @@ def leg_phase_errors(
         ValueError: On malformed ``contacts``, non-positive ``dt``, an out-of-range
             ``reference`` or ``expected_phases`` not finite with one value per leg.
     """
-    table = _validate_contacts(contacts)
-    _validate_positive(dt, "dt")
+    table = validate_contacts(contacts)
+    validate_positive(dt, "dt")
     reference = _validate_leg_index(reference, table.shape[1], "reference")
     expected = np.asarray(expected_phases, dtype=float)
     if expected.shape != (table.shape[1],) or not np.all(np.isfinite(expected)):
@@ -589,8 +591,8 @@ def tcs_episode_records(
     Raises:
         ValueError: On malformed ``contacts``, non-positive ``dt`` or invalid ``groups``.
     """
-    table = _validate_contacts(contacts)
-    step = _validate_positive(dt, "dt")
+    table = validate_contacts(contacts)
+    step = validate_positive(dt, "dt")
     checked = _validate_groups(groups, table.shape[1])
     swings = [swing_intervals(table[:, leg]) for leg in range(table.shape[1])]
     cycles = [step_cycles(table[:, leg]) for leg in range(table.shape[1])]
@@ -734,7 +736,7 @@ def max_legs_in_swing(contacts: np.ndarray) -> int:
     Returns:
         An integer in ``[0, n_legs]``.
     """
-    table = _validate_contacts(contacts)
+    table = validate_contacts(contacts)
     return int(np.max(np.count_nonzero(~table, axis=1)))
 
 
@@ -858,7 +860,7 @@ def speed_body_lengths(speed: float, body_length: float) -> float:
     Returns:
         Speed in body lengths per second.
     """
-    return float(speed) / _validate_positive(body_length, "body_length")
+    return float(speed) / validate_positive(body_length, "body_length")
 
 
 def rms_deg(angles: np.ndarray, about_mean: bool = False) -> float | np.ndarray:
@@ -1085,7 +1087,7 @@ def debounce_contacts(contacts: np.ndarray, min_samples: int) -> np.ndarray:
     Raises:
         ValueError: On malformed contacts or ``min_samples < 1``.
     """
-    table = _validate_contacts(contacts).copy()
+    table = validate_contacts(contacts).copy()
     if isinstance(min_samples, bool) or not isinstance(min_samples, int | np.integer):
         raise ValueError(f"min_samples must be an integer >= 1, got {min_samples!r}")
     if min_samples < 1:
@@ -1112,10 +1114,10 @@ def _trim_warmup(
     contacts: np.ndarray, com: np.ndarray, quat: np.ndarray, dt: float, warmup_s: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Check that the series share a length and drop the first ``warmup_s`` seconds."""
-    table = _validate_contacts(contacts)
+    table = validate_contacts(contacts)
     positions = _validate_com(com)
     orientations = _validate_quat(quat)
-    step = _validate_positive(dt, "dt")
+    step = validate_positive(dt, "dt")
     if not table.shape[0] == positions.shape[0] == orientations.shape[0]:
         raise ValueError(
             f"contacts, com and quat must have the same length T, got {table.shape[0]}, "

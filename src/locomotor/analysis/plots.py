@@ -14,7 +14,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from locomotor.analysis.gait import HEXAPOD_LEG_NAMES, _validate_contacts, _validate_positive
+from locomotor.analysis.gait import HEXAPOD_LEG_NAMES, validate_contacts, validate_positive
 
 __all__ = [
     "plot_attitude",
@@ -88,8 +88,8 @@ def plot_stepping_diagram(
         ValueError: On malformed ``contacts``, non-positive ``dt`` or a wrong number of
             ``leg_names``.
     """
-    table = _validate_contacts(contacts)
-    step = _validate_positive(dt, "dt")
+    table = validate_contacts(contacts)
+    step = validate_positive(dt, "dt")
     n_legs = table.shape[1]
     names = _default_leg_names(n_legs) if leg_names is None else tuple(leg_names)
     if len(names) != n_legs:

@@ -76,6 +76,12 @@ current: about twice as fast as :func:`step_inplace` for a small network::
     stepper = IzhikevichStepper(network, initial_state(network), dt=0.5)
     for t in range(n_steps):
         v = stepper.step(inputs[t])  # returns state.v (a view); stepper.spiked likewise
+
+Layers: this module is the model and its API, and its own compiled step. That step stands on
+the synaptic filters' flat layout and inlined helpers (:mod:`locomotor.neural.synapse_kernels`,
+shared with :func:`locomotor.neural.synapses.synapse_step`) and on the raw-pointer views of
+:mod:`locomotor.neural.kernel_memory` (a kernel takes one int64 pointer table per object
+instead of a dozen arrays).
 """
 
 from __future__ import annotations
@@ -91,35 +97,34 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
+from locomotor.neural.kernel_memory import (
+    address_of,
+    as_pointer,
+    bool_at,
+    f64_2d_at,
+    f64_at,
+    i64_at,
+)
 from locomotor.neural.populations import (
     PopulationParams,
     neurons_only_network,
     per_neuron_fields,
     store_fields,
 )
-from locomotor.neural.synapses import (
-    _E,
-    _KIND_ALPHA,
-    _LAYOUT_ENTRIES,
-    SynapseParams,
-    SynapseState,
-    _add_and_decay,
-    _add_rest,
-    _address,
-    _as_pointer,
-    _channel_factors,
-    _decay_flat,
-    _deliver_spikes,
-    _f64,
-    _f64_2d,
-    _flags,
-    _i64,
-    _kernel_layout,
-    _layout_table,
-    _layout_views,
-    _merge,
-    _replacement_table,
+from locomotor.neural.synapse_kernels import (
+    ALPHA_SCALE,
+    KIND_ALPHA,
+    LAYOUT_ENTRIES,
+    add_and_decay,
+    add_rest,
+    channel_factors,
+    decay_flat,
+    deliver_spikes,
+    layout_table,
+    layout_views,
+    replacement_table,
 )
+from locomotor.neural.synapses import SynapseParams, SynapseState, merged_layout
 from locomotor.neural.validation import (
     broadcast_finite,
     coerce_fields,
@@ -467,11 +472,11 @@ class IzhikevichNetwork:
             total += params.n_channels
         object.__setattr__(self, "synapses", synapses)
         object.__setattr__(self, "_channel_offsets", tuple(offsets))
-        layout = tuple(read_only(array) for array in _kernel_layout(*_merge(synapses, n)))
+        layout = tuple(read_only(array) for array in merged_layout(synapses, n))
         n_channels = int(layout[0].shape[0])
         runs, bounds = _parameter_runs(self.neurons._columns)
-        table = [n, n_channels, _address(self.neurons._columns), max(bounds.shape[0] - 1, 0)]
-        table += [_address(runs), _address(bounds), *_layout_table(layout)]
+        table = [n, n_channels, address_of(self.neurons._columns), max(bounds.shape[0] - 1, 0)]
+        table += [address_of(runs), address_of(bounds), *layout_table(layout)]
         object.__setattr__(self, "_layout", (*layout, runs, bounds))
         object.__setattr__(self, "_table", read_only(np.array(table, dtype=np.int64)))
         object.__setattr__(self, "_signature", (n, n_channels))
@@ -601,9 +606,7 @@ class IzhikevichState:
             v.reshape(-1, n),
             u.reshape(-1, n),
             spiked.reshape(-1, n),
-            self.synapses._s0,
-            self.synapses._s1,
-            self.synapses._since,
+            *self.synapses.per_copy,
         )
         n_channels = int(self.synapses.s0.shape[-1])
         object.__setattr__(self, "_views", views)
@@ -613,8 +616,8 @@ class IzhikevichState:
         # Kernel scratch (summed input of a copy, q and h per channel, the spiking neurons of
         # a copy): a step allocates nothing. The table points into this state's own arrays.
         scratch = (np.zeros(n + 2 * n_channels), np.zeros(n, dtype=np.int64))
-        table = [views[0].shape[0], n, n_channels, *(_address(a) for a in views)]
-        table += [_address(scratch[0]), _address(scratch[1])]
+        table = [views[0].shape[0], n, n_channels, *(address_of(a) for a in views)]
+        table += [address_of(scratch[0]), address_of(scratch[1])]
         object.__setattr__(self, "_scratch", scratch)
         object.__setattr__(self, "_table", np.array(table, dtype=np.int64))
 
@@ -699,7 +702,7 @@ def initial_state(
 # Kernels
 #
 # The kernels take the state and the network as int64 pointer tables (see
-# locomotor.neural.synapses: one table argument instead of a dozen arrays saves ~1 us of
+# locomotor.neural.kernel_memory: one table argument instead of a dozen arrays saves ~1 us of
 # dispatch per call). A step of one copy is a few flat passes, each a loop without
 # data-dependent branches, so that it vectorises:
 #
@@ -741,7 +744,7 @@ _STATE_ENTRIES = 11
     _N_BOUNDS_ADDRESS,
 ) = range(6)
 _N_LAYOUT = 6
-_NETWORK_ENTRIES = _N_LAYOUT + _LAYOUT_ENTRIES
+_NETWORK_ENTRIES = _N_LAYOUT + LAYOUT_ENTRIES
 # A stepper's table: its state's table, its network's table, then these.
 # The factors are [dt, q (C), h (C), slot q (n C), slot h (n C)]; with a flat kind (>= 0: all
 # channels of that kind, more than one of them) the decay runs as one loop over all slots.
@@ -780,7 +783,7 @@ def _gather(row, v, u, total, s0, s1, kinds):  # pragma: no cover - compiled
     """``total`` = current + first channel's current; whether ``row``, ``v``, ``u`` are finite.
 
     Reads the state only (``s0``, ``s1`` are (n, n_channels)); the other channels are added
-    by :func:`~locomotor.neural.synapses._add_and_decay`, after the check.
+    by :func:`~locomotor.neural.synapse_kernels.add_and_decay`, after the check.
     """
     n = v.shape[0]
     n_channels = s0.shape[1]
@@ -792,13 +795,13 @@ def _gather(row, v, u, total, s0, s1, kinds):  # pragma: no cover - compiled
             z = u[i]
             bad |= ((x - x) != 0.0) | ((y - y) != 0.0) | ((z - z) != 0.0)
             total[i] = x
-    elif kinds[0] == _KIND_ALPHA:
+    elif kinds[0] == KIND_ALPHA:
         for i in range(n):
             x = row[i]
             y = v[i]
             z = u[i]
             bad |= ((x - x) != 0.0) | ((y - y) != 0.0) | ((z - z) != 0.0)
-            total[i] = x + _E * s1[i, 0]
+            total[i] = x + ALPHA_SCALE * s1[i, 0]
     else:
         for i in range(n):
             x = row[i]
@@ -983,14 +986,14 @@ def _advance(
     The network's entries start at ``network_table[base]`` (a stepper keeps both in one table).
     ``flat_kind``, ``slot_q``, ``slot_h``: see ``_T_FACTORS`` (-1 and empty arrays for none);
     ``replace``: alpha replacement-factor table for ``dt``, see
-    :func:`~locomotor.neural.synapses._replacement` (empty arrays for none). Returns -1, or
-    the status of the first bad value (then the state is unchanged).
+    :func:`~locomotor.neural.synapse_kernels.replacement_table` (empty arrays for none).
+    Returns -1, or the status of the first bad value (then the state is unchanged).
     """
     n_copies = state_table[_S_COPIES]
     n = state_table[_S_N]
     n_channels = state_table[_S_CHANNELS]
-    v_all = numba.carray(_as_pointer(state_table[_S_V]), (n_copies, n), dtype=np.float64)
-    u_all = numba.carray(_as_pointer(state_table[_S_U]), (n_copies, n), dtype=np.float64)
+    v_all = numba.carray(as_pointer(state_table[_S_V]), (n_copies, n), dtype=np.float64)
+    u_all = numba.carray(as_pointer(state_table[_S_U]), (n_copies, n), dtype=np.float64)
     if n_copies > 1:
         for b in range(n_copies):
             row = current[0] if current.shape[0] == 1 else current[b]
@@ -998,43 +1001,43 @@ def _advance(
                 return first_non_finite(v_all, u_all, current)
     address = network_table[base + _N_COLUMNS_ADDRESS]
     columns = (
-        _f64(address, n),
-        _f64(address + 8 * n, n),
-        _f64(address + 16 * n, n),
-        _f64(address + 24 * n, n),
-        _f64(address + 32 * n, n),
-        _f64(address + 40 * n, n),
-        _f64(address + 48 * n, n),
-        _f64(address + 56 * n, n),
+        f64_at(address, n),
+        f64_at(address + 8 * n, n),
+        f64_at(address + 16 * n, n),
+        f64_at(address + 24 * n, n),
+        f64_at(address + 32 * n, n),
+        f64_at(address + 40 * n, n),
+        f64_at(address + 48 * n, n),
+        f64_at(address + 56 * n, n),
     )
     n_runs = network_table[base + _N_RUNS]
-    runs = _f64(network_table[base + _N_RUNS_ADDRESS], 8 * n_runs)
-    bounds = _i64(network_table[base + _N_BOUNDS_ADDRESS], n_runs + 1 if n_runs > 0 else 0)
-    kinds, layout, prefetch = _layout_views(network_table, base + _N_LAYOUT, n, n_channels)
-    total = _f64(state_table[_S_SCRATCH], n)
-    found = _i64(state_table[_S_FOUND], n)
+    runs = f64_at(network_table[base + _N_RUNS_ADDRESS], 8 * n_runs)
+    bounds = i64_at(network_table[base + _N_BOUNDS_ADDRESS], n_runs + 1 if n_runs > 0 else 0)
+    kinds, layout, prefetch = layout_views(network_table, base + _N_LAYOUT, n, n_channels)
+    total = f64_at(state_table[_S_SCRATCH], n)
+    found = i64_at(state_table[_S_FOUND], n)
     size = n * n_channels
     for b in range(n_copies):
         row = current[0] if current.shape[0] == 1 else current[b]
         v = v_all[b]
         u = u_all[b]
-        s0 = _f64(state_table[_S_S0] + 8 * b * size, size)
-        s1 = _f64(state_table[_S_S1] + 8 * b * size, size)
-        s0_2d = _f64_2d(state_table[_S_S0] + 8 * b * size, n, n_channels)
-        s1_2d = _f64_2d(state_table[_S_S1] + 8 * b * size, n, n_channels)
+        s0 = f64_at(state_table[_S_S0] + 8 * b * size, size)
+        s1 = f64_at(state_table[_S_S1] + 8 * b * size, size)
+        s0_2d = f64_2d_at(state_table[_S_S0] + 8 * b * size, n, n_channels)
+        s1_2d = f64_2d_at(state_table[_S_S1] + 8 * b * size, n, n_channels)
         if not _gather(row, v, u, total, s0_2d, s1_2d, kinds):
             return first_non_finite(v_all, u_all, current)  # only a single copy gets here
         if flat_kind >= 0:
-            _add_rest(total, s0_2d, s1_2d, flat_kind)
-            _decay_flat(s0, s1, flat_kind, slot_q, slot_h)
+            add_rest(total, s0_2d, s1_2d, flat_kind)
+            decay_flat(s0, s1, flat_kind, slot_q, slot_h)
         else:
-            _add_and_decay(total, s0_2d, s1_2d, kinds, q, h)
+            add_and_decay(total, s0_2d, s1_2d, kinds, q, h)
         spiked_address = state_table[_S_SPIKED] + b * n
-        spiked = _flags(spiked_address, n)
-        since = _f64(state_table[_S_SINCE] + 8 * b * n, n)
+        spiked = bool_at(spiked_address, n)
+        since = f64_at(state_table[_S_SINCE] + 8 * b * n, n)
         n_fired = _neurons(total, v, u, spiked, since, columns, runs, bounds, dt, method)
         if n_fired > 0:
-            _deliver_spikes(
+            deliver_spikes(
                 spiked, spiked_address, n_fired, since, s0, s1, layout, found, prefetch, replace
             )
     return -1
@@ -1045,9 +1048,9 @@ def _factors(state_table, network_table, dt):  # pragma: no cover - compiled
     """Channel factors ``q`` and ``h`` for ``dt``, written to the state's scratch."""
     n = state_table[_S_N]
     n_channels = state_table[_S_CHANNELS]
-    q = _f64(state_table[_S_SCRATCH] + 8 * n, n_channels)
-    h = _f64(state_table[_S_SCRATCH] + 8 * (n + n_channels), n_channels)
-    _channel_factors(_f64(network_table[_N_LAYOUT + 1], n_channels), dt, q, h)
+    q = f64_at(state_table[_S_SCRATCH] + 8 * n, n_channels)
+    h = f64_at(state_table[_S_SCRATCH] + 8 * (n + n_channels), n_channels)
+    channel_factors(f64_at(network_table[_N_LAYOUT + 1], n_channels), dt, q, h)
     return q, h
 
 
@@ -1088,14 +1091,14 @@ def _stepper_kernel(current, table_address):  # pragma: no cover - compiled
     array). Returns -1, a bad-value status, or -2 for a current that is not a contiguous
     vector of length n.
     """
-    table = _i64(table_address, _STEPPER_ENTRIES)
+    table = i64_at(table_address, _STEPPER_ENTRIES)
     n = table[_S_N]
     if current.shape[0] != n or current.strides[0] != 8:
         return -2
     n_channels = table[_S_CHANNELS]
     flat_kind = table[_T_FLAT_KIND]
     slots = n * n_channels if flat_kind >= 0 else 0
-    factors = _f64(table[_T_FACTORS], 1 + 2 * (n_channels + slots))
+    factors = f64_at(table[_T_FACTORS], 1 + 2 * (n_channels + slots))
     dt = factors[0]
     q = factors[1 : 1 + n_channels]
     h = factors[1 + n_channels : 1 + 2 * n_channels]
@@ -1103,13 +1106,13 @@ def _stepper_kernel(current, table_address):  # pragma: no cover - compiled
     slot_h = factors[1 + 2 * n_channels + slots :]
     steps = table[_T_REPLACE_STEPS]
     replace = (
-        _f64(table[_T_REPLACE], steps),
-        _f64(table[_T_REPLACE] + 8 * steps, steps * n_channels),
-        _f64(table[_T_REPLACE] + 8 * steps * (1 + n_channels), steps * n_channels),
+        f64_at(table[_T_REPLACE], steps),
+        f64_at(table[_T_REPLACE] + 8 * steps, steps * n_channels),
+        f64_at(table[_T_REPLACE] + 8 * steps * (1 + n_channels), steps * n_channels),
         1.0 / dt,
     )
     # The current as (1, n) without reshape (numba's reshape calls a helper).
-    row = numba.carray(_as_pointer(current.ctypes.data), (1, n), dtype=np.float64)
+    row = numba.carray(as_pointer(current.ctypes.data), (1, n), dtype=np.float64)
     return _advance(
         row,
         table,
@@ -1137,9 +1140,9 @@ def _simulate_kernel(
     """
     n_copies = state_table[_S_COPIES]
     n = state_table[_S_N]
-    v = numba.carray(_as_pointer(state_table[_S_V]), (n_copies, n), dtype=np.float64)
-    u = numba.carray(_as_pointer(state_table[_S_U]), (n_copies, n), dtype=np.float64)
-    spiked = numba.carray(_as_pointer(state_table[_S_SPIKED]), (n_copies, n), dtype=np.bool_)
+    v = numba.carray(as_pointer(state_table[_S_V]), (n_copies, n), dtype=np.float64)
+    u = numba.carray(as_pointer(state_table[_S_U]), (n_copies, n), dtype=np.float64)
+    spiked = numba.carray(as_pointer(state_table[_S_SPIKED]), (n_copies, n), dtype=np.bool_)
     q, h = _factors(state_table, network_table, dt)
     record = v_out.shape[0] > 0
     for s in range(currents.shape[0]):
@@ -1221,7 +1224,7 @@ def _factors_kernel(tau, dt, n, factors):  # pragma: no cover - compiled
     factors[0] = dt
     q = factors[1 : 1 + n_channels]
     h = factors[1 + n_channels : 1 + 2 * n_channels]
-    _channel_factors(tau, dt, q, h)
+    channel_factors(tau, dt, q, h)
     slots = n * n_channels
     slot_q = factors[1 + 2 * n_channels : 1 + 2 * n_channels + slots]
     slot_h = factors[1 + 2 * n_channels + slots :]
@@ -1308,18 +1311,18 @@ class IzhikevichStepper:
         flat = n_channels > 1 and bool((kinds == kinds[0]).all())
         factors = np.empty(1 + 2 * n_channels * (1 + (n if flat else 0)))
         _factors_kernel(network._layout[1], dt, n if flat else 0, factors)
-        alpha = np.flatnonzero(kinds == _KIND_ALPHA)
+        alpha = np.flatnonzero(kinds == KIND_ALPHA)
         steps = _REPLACE_STEPS if alpha.size else 0
-        replace = np.concatenate(_replacement_table(network._layout[1], dt, steps, alpha))
-        table = [*state._table, *network._table, _address(factors), code]
-        table += [int(kinds[0]) if flat else -1, _address(replace), steps]
+        replace = np.concatenate(replacement_table(network._layout[1], dt, steps, alpha))
+        table = [*state._table, *network._table, address_of(factors), code]
+        table += [int(kinds[0]) if flat else -1, address_of(replace), steps]
         self.network = network
         self.state = state
         self.dt = dt
         self.method = _METHOD_OF_CODE[code]
         self._factors = (factors, replace)  # the table points into them: keep them alive
         self._table = np.array(table, dtype=np.int64)
-        self.step = _bind_step(_stepper_entry(), _address(self._table), state.v, self._fallback)
+        self.step = _bind_step(_stepper_entry(), address_of(self._table), state.v, self._fallback)
 
     def _fallback(self, current: npt.ArrayLike) -> None:
         step_inplace(self.network, self.state, current, self.dt, self.method)
@@ -1480,11 +1483,10 @@ def total_synaptic_current(params: Model, state: IzhikevichState) -> np.ndarray:
     network = _as_network(params)
     _check_state(network, state)
     kinds = network._layout[0]
-    s0 = state.synapses._s0
-    s1 = state.synapses._s1
+    s0, s1, _ = state.synapses.per_copy
     out = np.zeros(s0.shape[:2])
     for c in range(kinds.shape[0]):
-        if kinds[c] == _KIND_ALPHA:
+        if kinds[c] == KIND_ALPHA:
             out += math.e * s1[:, :, c]
         else:
             out += s0[:, :, c]
