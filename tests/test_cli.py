@@ -781,3 +781,61 @@ def test_a_stage_is_named_at_its_start_or_only_once_it_lasts(monkeypatch, capsys
     assert len(beats) >= 3
     # A quick quiet stage (a refusal found in it is the command's one line) says nothing.
     assert ("walknet-compare-v1: quick" in lines) is not quiet_first
+
+
+def test_show_prints_every_key_with_its_value_unit_range_and_meaning(capsys):
+    from locomotor.experiments.config import config_keys, to_jsonable
+    from locomotor.experiments.registry import get
+
+    code, out, _ = run_cli(capsys, "show", "sns-walk-v1")
+    assert code == 0
+    lines = out.splitlines()
+    config = get("sns-walk-v1").default_config
+    assert [line.split()[0] for line in lines] == config_keys(config)
+    neural = next(line for line in lines if line.startswith("walker.neural_dt_ms "))
+    assert "2.0" in neural and "a finite number > 0 ms; Neural step, ms." in neural
+    code, out, _ = run_cli(capsys, "show", "sns-walk-v1", "--json")
+    assert code == 0 and json.loads(out) == to_jsonable(config)
+
+
+def test_a_runs_config_json_runs_it_again_bit_for_bit(tmp_path, capsys):
+    first, again, other = tmp_path / "first", tmp_path / "again", tmp_path / "other"
+    code, _, err = run_cli(capsys, "run", "hexapod-cpg-v1", "--out", str(first), "--seed", "4",
+                           "--set", "duration=0.6", "--set", "warmup_s=0.2",
+                           "--set", "gait=tetrapod", "--no-progress")
+    assert code == 0, err
+    # The file's config and seed, with nothing else said.
+    code, _, err = run_cli(capsys, "run", "hexapod-cpg-v1", "--out", str(again), "--config",
+                           str(first / "config.json"), "--no-progress")
+    assert code == 0, err
+    ran, rerun = (json.loads((folder / "metrics.json").read_text()) for folder in (first, again))
+    assert {k: v for k, v in ran.items() if k not in WALL_CLOCK_KEYS} == \
+        {k: v for k, v in rerun.items() if k not in WALL_CLOCK_KEYS}
+    assert json.loads((again / "config.json").read_text()) == \
+        json.loads((first / "config.json").read_text())
+    # --seed and --set apply on top of the file.
+    code, _, err = run_cli(capsys, "run", "hexapod-cpg-v1", "--out", str(other), "--config",
+                           str(first / "config.json"), "--seed", "5", "--set", "duration=0.5",
+                           "--no-progress")
+    assert code == 0, err
+    written = json.loads((other / "config.json").read_text())
+    assert written["seed"] == 5 and written["config"]["duration"] == 0.5
+    assert written["config"]["gait"] == "tetrapod"
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("{broken", "expected a JSON config"),
+    ('{"config": {"gait": "gallop"}, "seed": 0}',
+     "gait = 'gallop': expected one of ['tripod', 'tetrapod', 'wave']"),
+    ('{"config": {"speed": 1}, "seed": 0}', "speed: HexapodCpgConfig has no key 'speed'"),
+])
+def test_a_bad_config_file_is_one_line_naming_it_and_nothing_is_written(tmp_path, capsys,
+                                                                       text, message):
+    path = tmp_path / "config.json"
+    path.write_text(text)
+    code, _, err = run_cli(capsys, "run", "hexapod-cpg-v1", "--out", str(tmp_path / "run"),
+                           "--config", str(path))
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1
+    assert f"--config {path}: " in err and message in err
+    assert not (tmp_path / "run").exists()

@@ -63,8 +63,11 @@ def _parser() -> argparse.ArgumentParser:
                      help="output folder (default runs/ID)")
     run.add_argument("--set", dest="overrides", action="append", default=[],
                      metavar="KEY=VALUE", help="override a config key (repeatable)")
-    run.add_argument("--seed", type=int, default=0, help="random seed, an integer >= 0 "
-                     "(default 0)")
+    run.add_argument("--seed", type=int, default=None, help="random seed, an integer >= 0 "
+                     "(default: the --config file's, else 0)")
+    run.add_argument("--config", type=Path, default=None, metavar="FILE.json",
+                     help="start from this config (a run's config.json, or a config "
+                          "object); --set overrides apply on top")
     run.add_argument("--overwrite", action="store_true",
                      help="replace the files of an earlier run in --out (only those)")
     run.add_argument("--video", action="store_true",
@@ -72,8 +75,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--video-full", action="store_true",
                      help="--video with shadows and reflections (about 5x slower to render)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    show = commands.add_parser("show", help="print an experiment's default config")
+    show = commands.add_parser(
+        "show", help="print an experiment's default config: every key (as --set takes it), "
+                     "its value, unit and range, and what it is")
     show.add_argument("id")
+    show.add_argument("--json", action="store_true", help="the config as JSON instead")
     return parser
 
 
@@ -173,12 +179,15 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # while the command starts, before a run could record anything
         print("locomotor: interrupted; nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # `locomotor show ID | head`: the reader has all it wanted
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
 
 
 def _main(argv: list[str] | None) -> int:
     _select_gl_backend()
     args = _parser().parse_args(argv)
-    from locomotor.experiments.config import to_jsonable
+    from locomotor.experiments.config import format_config_tree, to_jsonable
     from locomotor.experiments.registry import EntryPointError, get, specs
 
     if args.command == "list":  # from the registry's records: no experiment is imported
@@ -192,14 +201,17 @@ def _main(argv: list[str] | None) -> int:
     except EntryPointError as error:  # the registration is broken, not the input
         return _run_failed(args.id, error, None)
     if args.command == "show":
-        print(json.dumps(to_jsonable(experiment.default_config), indent=2))
+        if args.json:
+            print(json.dumps(to_jsonable(experiment.default_config), indent=2))
+        else:
+            print(format_config_tree(experiment.default_config))
         return EXIT_OK
     return _run(experiment, args)
 
 
 def _run(experiment: Experiment, args: argparse.Namespace) -> int:
     """Check everything, run ``experiment`` and map what happened to the exit status."""
-    from locomotor.experiments.config import apply_overrides
+    from locomotor.experiments.config import apply_overrides, load_config_file
     from locomotor.experiments.output import check_out_dir, remove_files, watch_run
     from locomotor.experiments.registry import RunOptions, run_outputs
     from locomotor.sim.jit import compiles_announced
@@ -207,10 +219,14 @@ def _run(experiment: Experiment, args: argparse.Namespace) -> int:
 
     out_dir = args.out if args.out is not None else Path("runs") / experiment.id
     try:
-        _check_seed(args.seed)
-        config = apply_overrides(experiment.default_config, args.overrides, experiment.id)
+        config, seed = experiment.default_config, None
+        if args.config is not None:
+            config, seed = load_config_file(args.config, type(config))
+        seed = args.seed if args.seed is not None else (seed if seed is not None else 0)
+        _check_seed(seed)
+        config = apply_overrides(config, args.overrides, experiment.id)
         earlier = check_out_dir(out_dir, args.overwrite, run_outputs(), experiment.resumes_from)
-        options = RunOptions(out_dir=out_dir, seed=args.seed, video=args.video or args.video_full,
+        options = RunOptions(out_dir=out_dir, seed=seed, video=args.video or args.video_full,
                              video_full=args.video_full, progress=not args.no_progress)
     except ConfigError as error:
         return _fail(str(error))
