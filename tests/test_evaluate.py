@@ -21,6 +21,8 @@ from locomotor.experiments import (
     sns_proprioception,
     sns_strain_filter,
     sns_walk,
+    walknet,
+    walknet_compare,
 )
 from locomotor.experiments.registry import RunOptions
 
@@ -30,6 +32,9 @@ SHORT = {
     "mb_readout": ("MbReadoutConfig", {"single_epochs": 2, "pair_epochs": 2}),
     "sns_strain_filter": ("SnsStrainFilterConfig", {}),
     "sns_proprioception": ("SnsProprioceptionConfig", {"walk_s": 1.0, "walk_warmup_s": 0.5}),
+    "walknet": ("WalknetConfig", {"duration": 0.6, "warmup_s": 0.2}),
+    "walknet_compare": ("WalknetCompareConfig", {"duration": 0.6, "warmup_s": 0.2,
+                                                 "window_s": 0.3}),
 }
 
 CHILD = """
@@ -75,7 +80,8 @@ def test_evaluate_writes_no_file(name, tmp_path):
 
 
 @pytest.mark.parametrize(
-    "module", [hexapod_cpg, sns_walk, mb_readout, sns_strain_filter, sns_proprioception],
+    "module", [hexapod_cpg, sns_walk, mb_readout, sns_strain_filter, sns_proprioception,
+               walknet, walknet_compare],
     ids=lambda m: m.__name__)
 def test_run_is_evaluate_then_report(module, tmp_path):
     config_class, settings = SHORT[module.__name__.rsplit(".", 1)[-1]]
@@ -87,7 +93,8 @@ def test_run_is_evaluate_then_report(module, tmp_path):
     timing = {"wall_seconds", "real_time_factor", "compile_seconds"}
     for key in set(evaluated.metrics) - timing:
         assert reported[key] == evaluated.metrics[key], key
-        assert ran[key] == evaluated.metrics[key], key
+    for key in set(ran) - timing:  # what run returns (walknet-compare's leaves the arms out)
+        assert ran[key] == reported[key], key
     written = sorted(path.name for path in (tmp_path / "report").iterdir())
     assert written == sorted(path.name for path in (tmp_path / "run").iterdir())
     assert {"config.json", "metrics.json"} <= set(written)

@@ -30,8 +30,8 @@ from locomotor.control.walknet.analysis import (
 from locomotor.control.walknet.controller import WalknetController, WalknetParams
 from locomotor.experiments.checks import positive_fields, warmup
 from locomotor.experiments.config import ConfigError, json_clean
-from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.shape import WalkResult, start_walk_report
 from locomotor.sim.loop import ClosedLoop, RunResult, SimulationUnstable, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
 from locomotor.sim.perturbation import LateralPushes
@@ -456,28 +456,67 @@ def write_plots(prepared: PreparedWalknet, result: RunResult, out_dir: Path) -> 
     return ["stepping_diagram.png", "attitude.png", "leg_phases.png"]
 
 
-def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
-    """Run ``walknet-v1`` and write its outputs to ``options.out_dir``.
+def evaluate(config: WalknetConfig, seed: int = 0) -> WalkResult:
+    """Walk ``walknet-v1`` in memory: config and seed in, recording and metrics out.
 
-    Writes ``config.json``, ``model.xml``, ``metrics.json``, ``timeseries.npz``,
-    ``events.json`` (the networks' event log) and PNG plots; ``options.video`` adds
-    ``video.mp4``. With virtual sensors, a learning walk that goes unstable or is stopped
-    by Ctrl-C ends the run: what it recorded is written and measured in their place.
+    Raises:
+        ConfigError: On a bad config, before anything runs.
+    """
+    return simulate(prepare(config), seed)
+
+
+def simulate(
+    prepared: PreparedWalknet, seed: int, progress: Any = None, on_sample: Any = None,
+) -> WalkResult:
+    """:func:`evaluate` of a prepared walk, with a progress and a per-sample hook.
+
+    With virtual sensors, a learning walk that goes unstable or is stopped by Ctrl-C ends
+    the run: what it recorded is measured in place of the virtual-sensor walk.
+    """
+    from locomotor.experiments.output import stage
+
+    result, learning = _walks(prepared, seed, progress, on_sample)
+    with stage("measuring the walk"):  # seconds for a long walk
+        metrics = _walk_report_metrics(prepared, result, learning)
+    return WalkResult(prepared, result, metrics, seed)
+
+
+def report(
+    result: WalkResult, out_dir: Path | str, video: Any = None, notes: list[str] | None = None,
+) -> dict[str, Any]:
+    """Write a walk's files into ``out_dir``; its metrics.
+
+    Writes ``config.json``, ``model.xml``, ``timeseries.npz``, ``events.json`` (the
+    networks' event log), PNG plots, ``metrics.json`` and, with a ``video`` recorded,
+    ``video.mp4``.
+    """
+    from locomotor.experiments.output import finish_run, stage
+
+    folder = start_walk_report(result, out_dir)
+    events = result.prepared.controller.events
+    (folder / "events.json").write_text(json.dumps(
+        [[round(t, 9), leg, code] for t, leg, code in events]) + "\n")
+    with stage("writing the plots"):
+        write_plots(result.prepared, result.run, folder)
+    return finish_run(folder, dict(result.metrics), video, list(notes or []))
+
+
+def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
+    """Run ``walknet-v1``: :func:`evaluate`, then :func:`report`.
+
+    Everything is checked before the walk starts; the progress bar counts the learning
+    walk of the virtual sensors too.
     """
     from locomotor.experiments.output import ProgressBar, attach_video
 
     prepared = prepare(config)  # every check happens here, before anything is written
-    out_dir = start_run(options.out_dir, config, options.seed)
-    (out_dir / "model.xml").write_text(prepared.hexapod.xml)
     video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video,
                                            full=options.video_full)
     total = config.duration + (config.learn_s if config.sensors is Sensors.VIRTUAL else 0.0)
     with ProgressBar(config.rates().control_steps(total), enabled=options.progress,
                      step_s=config.rates().control_dt) as bar:
-        result, learning = _walks(prepared, options.seed, bar.update, on_sample)
-    if config.sensors is Sensors.VIRTUAL and learning is None:
-        return _finish_learning_walk(prepared, result, out_dir, video, notes)
-    return _finish(prepared, result, learning, out_dir, video, notes)
+        result = simulate(prepared, options.seed, bar.update, on_sample)
+    return report(result, options.out_dir, video, notes)
 
 
 def _walks(
@@ -508,52 +547,35 @@ def _walks(
     return result, learning
 
 
-def _finish_learning_walk(
-    prepared: PreparedWalknet, learned: RunResult, out_dir: Path, video: Any, notes: list[str]
+def _walk_report_metrics(
+    prepared: PreparedWalknet, result: RunResult, learning: dict[str, Any] | None,
 ) -> dict[str, Any]:
-    """End a run whose learning walk went unstable, or was stopped by Ctrl-C.
+    """The metrics of the run's last walk, with what the virtual sensors learned.
 
-    What the learning walk recorded is written as the run's ``timeseries.npz`` and
-    ``events.json``, and measured (the real-sensor walk's gait). An unstable walk ends
-    like any unstable run: ``unstable`` says when and in which walk (``unstable_in``).
-    An interrupted one says in which walk it was stopped (``interrupted_in``); its
+    A learning walk that ended the run (unstable, or stopped by Ctrl-C) is measured as the
+    real-sensor walk it is. An unstable one says when and in which walk (``unstable_in``);
+    an interrupted one says in which walk it was stopped (``interrupted_in``), and its
     ``virtual_sensors`` is null, since nothing was learned and the virtual-sensor walk
     never started.
     """
-    metrics = _finish(prepared, learned, None, out_dir, video, notes)
-    if learned.unstable is not None:
-        message = learning_unstable_message(learned.unstable, prepared.config.learn_s)
-        metrics.update(unstable=message, unstable_in="learning_walk")
-    else:
-        metrics.update(interrupted_in="learning_walk", virtual_sensors=None)
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    config = prepared.config
+    metrics = walk_metrics(prepared, result)
+    metrics["sensors"] = config.sensors.value
+    if learning is not None:
+        metrics["virtual_sensors"] = learning
+        real_speed = learning["real_sensor_path_speed_bl_per_s"]
+        if real_speed and metrics.get("path_speed_bl_per_s") is not None:
+            metrics["path_speed_ratio_virtual_to_real"] = (
+                metrics["path_speed_bl_per_s"] / real_speed
+            )
+    elif config.sensors is Sensors.VIRTUAL:  # the learning walk ended the run
+        if result.unstable is not None:
+            message = learning_unstable_message(result.unstable, config.learn_s)
+            metrics.update(unstable=message, unstable_in="learning_walk")
+        else:
+            metrics.update(interrupted_in="learning_walk", virtual_sensors=None)
     return metrics
 
 
-def _finish(
-    prepared: PreparedWalknet, result: RunResult, learning: dict[str, Any] | None,
-    out_dir: Path, video: Any, notes: list[str],
-) -> dict[str, Any]:
-    """Write the recording, event log, plots and metrics of the run's last walk."""
-    from locomotor.experiments.output import finish_run, stage
-
-    config = prepared.config
-    # The metrics take seconds of a long walk, as the plots do: one stage names both.
-    with stage("measuring the walk and writing the plots"):
-        result.recording.save(str(out_dir / "timeseries.npz"))
-        metrics = walk_metrics(prepared, result)
-        metrics["sensors"] = config.sensors.value
-        if learning is not None:
-            metrics["virtual_sensors"] = learning
-            real_speed = learning["real_sensor_path_speed_bl_per_s"]
-            if real_speed and metrics.get("path_speed_bl_per_s") is not None:
-                metrics["path_speed_ratio_virtual_to_real"] = (
-                    metrics["path_speed_bl_per_s"] / real_speed
-                )
-        (out_dir / "events.json").write_text(json.dumps(
-            [[round(t, 9), leg, code] for t, leg, code in prepared.controller.events]) + "\n")
-        write_plots(prepared, result, out_dir)
-    return finish_run(out_dir, metrics, video, notes)
-
-
-__all__ = ["Perturb", "Sensors", "Switch", "WalknetConfig", "prepare", "run", "walk_metrics"]
+__all__ = ["Perturb", "Sensors", "Switch", "WalknetConfig", "evaluate", "prepare", "report",
+           "run", "simulate", "walk_metrics"]
