@@ -218,3 +218,18 @@ def test_bad_retest_and_hold_settings_are_named():
                         ("max_tilt_deg", 0.0)):
         with pytest.raises(ValueError, match=name):
             TrialConfig(period_s=0.1, **{name: value})
+
+
+def test_a_body_flying_off_ends_the_trial_as_unstable(trial):
+    # The trial steps the closed loop, with all of its stability checks: a body faster than
+    # the loop's max_speed has flown off (here any motion, for the test), a MuJoCo warning
+    # or not.
+    loop = trial.loop
+    speed = loop.max_speed
+    loop.max_speed = 1e-9
+    try:
+        result = trial.run(np.random.default_rng(0))
+    finally:
+        loop.max_speed = speed
+    assert result.unstable is not None and "body speed" in result.unstable
+    assert result.events == [] and result.sim_seconds == pytest.approx(loop.rates.control_dt)

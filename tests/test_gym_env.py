@@ -364,3 +364,25 @@ def test_spec_follows_the_duration_and_body_made_with() -> None:
         assert env.spec.kwargs == {"body": "drosophibot", "duration": 0.5}
     finally:
         env.close()
+
+
+def test_a_step_after_an_instability_is_refused_until_a_reset(tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs warnings to MUJOCO_LOG.TXT in the working dir
+    env = HexapodEnv("fly", duration=SHORT)
+    env.reset(seed=0)
+    env.data.qvel[0] = np.nan
+    with pytest.raises(SimulationUnstable, match="BADQVEL"):
+        env.step(np.zeros(18))
+    # MuJoCo has put the state back at its start: stepping on would hide the failure.
+    with pytest.raises(RuntimeError, match=r"after the episode ended unstable .*expected reset"):
+        env.step(np.zeros(18))
+    observation, _ = env.reset(seed=0)
+    assert env.step(np.zeros(18))[0].shape == observation.shape
+
+
+def test_the_episode_is_the_loops_steps_and_truncates_after_duration() -> None:
+    env = HexapodEnv("fly", duration=0.01)
+    env.reset(seed=0)
+    ends = [env.step(np.zeros(18))[3] for _ in range(10)]
+    assert ends == [False] * 9 + [True] and env.loop.steps_done == 10
+    np.testing.assert_allclose(env.data.time, 0.01, rtol=1e-12)

@@ -21,6 +21,7 @@ from locomotor.sim.loop import (
 )
 from locomotor.sim.model import build_hexapod_model
 from locomotor.sim.observation import SensorReader
+from locomotor.sim.perturbation import LateralPushes
 from locomotor.sim.rates import Rates
 from locomotor.sim.recorder import Recorder, Recording, RecordingShape
 
@@ -547,3 +548,198 @@ def test_a_controller_error_that_is_not_a_divergence_is_not_called_unstable(fly)
 
     with pytest.raises(ValueError, match="a bug"):
         _loop(fly, Broken()).run(0.1, np.random.default_rng(0))
+
+
+# --- the public step ------------------------------------------------------------------------
+
+
+def _pushed_loop(hexapod, controller):
+    """A loop whose perturbation draws from the run's generator after the controller."""
+    pushes = LateralPushes(hexapod.index.root_body, force=hexapod.units.force(0.2 * hexapod.weight),
+                           duration_s=0.004, interval_s=0.01)
+    return ClosedLoop(hexapod.model, RATES, hexapod.index, hexapod.units, controller,
+                      contact_threshold=1e-3 * hexapod.weight, max_speed=1.0,
+                      contact_distance=hexapod.spec.contact_distance, perturbation=pushes)
+
+
+def _assert_same_recording(first: Recording, second: Recording) -> None:
+    for name in Recording.ARRAYS:
+        a, b = getattr(first, name), getattr(second, name)
+        assert a.shape == b.shape and a.tobytes() == b.tobytes(), name
+
+
+def test_stepping_after_reset_records_what_run_records_bit_for_bit(fly):
+    duration = 0.052  # not a whole number of recording intervals: the end sample differs
+    loop = _pushed_loop(fly, SineController())
+    result = loop.run(duration, np.random.default_rng(11))
+    ran = {name: getattr(result.recording, name).copy() for name in Recording.ARRAYS}
+    ran_state = loop.data.qpos.copy(), loop.data.qvel.copy(), loop.data.time
+    assert loop.perturbation.times.size  # pushes were drawn (after the controller's draw)
+    loop.reset(np.random.default_rng(11), duration)
+    steps = 0
+    while not loop.done:
+        assert loop.step() is None
+        steps += 1
+    assert steps == loop.steps_done == RATES.control_steps(duration)
+    stepped = loop.recording()
+    _assert_same_recording(Recording(**ran, joint_names=stepped.joint_names,
+                                     leg_names=stepped.leg_names,
+                                     signal_names=stepped.signal_names), stepped)
+    assert stepped.time[-1] == pytest.approx(duration)  # the end sample, as run() records it
+    np.testing.assert_array_equal(loop.data.qpos, ran_state[0])
+    np.testing.assert_array_equal(loop.data.qvel, ran_state[1])
+    assert loop.data.time == ran_state[2]
+
+
+def test_an_unrecorded_episode_steps_as_run_does(fly):
+    loop = _loop(fly, SineController())
+    result = loop.run(0.03, np.random.default_rng(5))
+    end = loop.data.qpos.copy()
+    loop.reset(np.random.default_rng(5))  # no duration: no end, nothing recorded
+    for _ in range(30):
+        loop.step()
+    np.testing.assert_array_equal(loop.data.qpos, end)
+    assert not loop.done and loop.steps_done == 30
+    assert result.recording.time[-1] == pytest.approx(loop.data.time)
+    with pytest.raises(RuntimeError, match=r"recording\(\): this episode records nothing"):
+        loop.recording()
+
+
+def test_stepping_before_reset_is_refused(fly):
+    loop = _loop(fly, SineController())
+    assert loop.done
+    with pytest.raises(RuntimeError, match=r"step\(\) before reset\(\): expected reset\(\)"):
+        loop.step()
+
+
+def test_stepping_after_the_episode_end_is_refused(fly):
+    loop = _loop(fly, SineController())
+    loop.reset(np.random.default_rng(0), 0.01)
+    for _ in range(10):
+        loop.step()
+    assert loop.done and len(loop.recording()) == 3  # 0, 5 ms and the end at 10 ms
+    with pytest.raises(RuntimeError, match=r"after the episode's last control step \(step 10\)"):
+        loop.step()
+    loop.reset(np.random.default_rng(0), 0.01)  # a reset starts another
+    assert loop.step() is None and loop.steps_done == 1
+
+
+def test_stepping_after_an_instability_is_refused(fly):
+    loop = _loop(fly, NanAfter(0.003))
+    loop.reset(np.random.default_rng(0), 0.1)
+    outcomes = [loop.step() for _ in range(4)]
+    assert outcomes[:3] == [None, None, None]
+    unstable = outcomes[3]
+    assert isinstance(unstable, SimulationUnstable) and "BADCTRL" in unstable.reason
+    assert loop.done and loop.unstable is unstable and loop.steps_done == 3
+    assert len(loop.recording()) == 1  # the sample at 0; the state it broke in is not kept
+    with pytest.raises(RuntimeError, match=r"after the episode ended unstable \(simulation "
+                                           r"unstable at t = 0\.0030 s"):
+        loop.step()
+
+
+def test_an_error_in_a_step_ends_the_episode(fly):
+    loop = _loop(fly, CtrlCAt(0.002))
+    loop.reset(np.random.default_rng(0))
+    loop.step()
+    loop.step()
+    with pytest.raises(KeyboardInterrupt):  # step() keeps nothing: Ctrl-C raises as anywhere
+        loop.step()
+    with pytest.raises(RuntimeError, match="after an error broke off the episode's last step"):
+        loop.step()
+
+
+def test_a_command_given_to_step_takes_the_controllers_seat(fly):
+    controller = SineController()
+    ran = _loop(fly, controller).run(0.02, np.random.default_rng(3)).recording
+    commands = [command for _, command in controller.returned]
+    seatless = _loop(fly, None)  # no controller: every step brings its command
+    seatless.reset(np.random.default_rng(3), 0.02)
+    for command in commands:
+        seatless.step(command)
+    given = seatless.recording()
+    assert given.signal_names == () and given.signals.shape == (len(ran), 0)
+    for name in Recording.ARRAYS[:-1]:  # the same body, commands and samples
+        assert getattr(given, name).tobytes() == getattr(ran, name).tobytes(), name
+    seatless.reset(np.random.default_rng(3))
+    with pytest.raises(ValueError, match=r"command of shape \(17,\): expected 18 joint commands"):
+        seatless.step(np.zeros(17))
+    with pytest.raises(RuntimeError, match=r"no controller was given: expected step\(command\)"):
+        seatless.step()
+
+
+def test_mj_step_is_called_in_one_module_of_src():
+    """The physics advances in one place: every loop of the library is the closed loop."""
+    import ast
+    from pathlib import Path
+
+    import locomotor
+
+    root = Path(locomotor.__file__).parent
+    callers = set()
+    for path in root.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Call):
+                name = getattr(node.func, "attr", getattr(node.func, "id", None))
+                if name in ("mj_step", "mj_step1", "mj_step2"):
+                    callers.add(path.relative_to(root).as_posix())
+    assert callers == {"sim/loop.py"}
+
+
+# --- a fixed-base body ------------------------------------------------------------------------
+
+_PENDULUM = """
+<mujoco>
+  <option timestep="0.001"/>
+  <worldbody>
+    <body name="arm" pos="0 0 1">
+      <joint name="hinge" type="hinge" axis="0 1 0" damping="0.05"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="0.1"/>
+      <joint name="slide" type="slide" axis="1 0 0"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <position name="hinge" joint="hinge" kp="2"/>
+    <position name="slide" joint="slide" kp="2"/>
+  </actuator>
+</mujoco>
+"""
+
+
+def test_a_fixed_base_loop_steps_the_joint_as_bare_mujoco_does():
+    from locomotor.bodies.mjcf import Units
+    from locomotor.sim.loop import joint_loop
+
+    model = mujoco.MjModel.from_xml_string(_PENDULUM)
+    rates = Rates(1e-3, 5e-3, 5e-3)
+
+    class Sine:
+        signal_names = ("goal",)
+
+        def reset(self, rng):
+            self.goal, self.steps = np.zeros(1), 0
+
+        def step(self, observation, dt):
+            self.steps += 1
+            self.goal[0] = 0.5 * math.sin(2 * math.pi * 2.0 * self.steps * dt)
+            return self.goal
+
+        def signals(self):
+            return self.goal
+
+    loop = joint_loop(model, rates, ("hinge",), Units(), Sine())
+    rec = loop.run(0.5, np.random.default_rng(0)).recording
+    # The reference: MuJoCo alone, from a fresh state, the same goals on the same actuator.
+    data = mujoco.MjData(model)
+    angles = [data.qpos[0]]
+    for k in range(1, 101):
+        data.ctrl[0] = 0.5 * math.sin(2 * math.pi * 2.0 * k * 5e-3)
+        mujoco.mj_step(model, data, 5)
+        angles.append(data.qpos[0])
+    np.testing.assert_array_equal(rec.joint_pos[:, 0], angles)
+    assert rec.leg_names == () and rec.foot_force.shape == (101, 0)
+    assert np.ptp(rec.joint_pos) > 0.1  # the arm did follow the goal
+    with pytest.raises(ValueError, match=r"joints: 'slide': expected a hinge"):
+        joint_loop(model, rates, ("slide",), Units(), Sine())
+    with pytest.raises(ValueError, match=r"joints: 'knee': expected a joint with an actuator"):
+        joint_loop(model, rates, ("knee",), Units(), Sine())

@@ -168,3 +168,30 @@ def test_same_config_same_result_bit_for_bit(default_run, tmp_path):
 
     assert without_clock(again) == without_clock(metrics)
     assert (tmp_path / "again" / "config.json").read_text() == (out / "config.json").read_text()
+
+
+def test_a_joint_that_goes_unstable_stops_the_run_naming_the_time(tmp_path, monkeypatch):
+    from locomotor.sim.loop import SimulationUnstable
+
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs warnings to MUJOCO_LOG.TXT in the working dir
+    prepared = sj.prepare(sj.SnsJointConfig(settle_s=0.5))
+    prepared.model.dof_damping[0] = -1e3  # a damper that pumps energy in: the joint blows up
+    with pytest.raises(SimulationUnstable, match=r"simulation unstable at t = \d\.\d{4} s"):
+        sj.simulate(prepared, "brief")
+
+
+def test_the_servo_controller_engages_with_the_mn_activity():
+    prepared = sj.prepare(sj.SnsJointConfig())
+    voltage = np.array([[0.0, 0.0], [0.0, 2.5], [0.0, 20.0]])
+    servo = sj.EngagedServo(prepared, voltage)
+    servo.reset(np.random.default_rng(0))
+    observation = type("Observation", (), {"joint_pos": np.array([-0.2])})()
+    u_min = float(prepared.decoder.min_activation_mv[0])  # R / n = 5 mV
+    kp = prepared.spec.units.torque(prepared.mechanics.servo_kp)
+    engaged = []
+    for _ in voltage:
+        goal = servo.step(observation, prepared.config.control_dt_s)
+        engaged.append((servo.signals()[2], prepared.model.actuator_gainprm[0, 0]))
+        if len(engaged) == 1:  # silent MNs: torque off, the goal follows the joint
+            assert goal[0] == -0.2
+    assert engaged == [(0.0, 0.0), (2.5 / u_min, 2.5 / u_min * kp), (1.0, kp)]

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+from locomotor.bodies.contract import LeggedBody, LegSpec
 from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
 from locomotor.bodies.mjcf import (
     HIDDEN_SITE_GROUP,
@@ -32,6 +33,7 @@ from locomotor.bodies.mjcf import (
 )
 
 _LEG_TYPES = ("front", "middle", "hind")
+_ROOT = "thorax"
 
 
 @dataclass(frozen=True)
@@ -102,8 +104,11 @@ class JointMechanics:
 
 
 @dataclass(frozen=True)
-class HexapodSpec:
-    """Everything that defines a hexapod body.
+class HexapodSpec(LeggedBody):
+    """Everything that defines a hexapod body; a :class:`~locomotor.bodies.contract.LeggedBody`.
+
+    Its legs are ``LEG_NAMES`` (L1, L2, L3, R1, R2, R3), each with the joints ``ThC``,
+    ``CTr``, ``FTi`` and the passive ``TiTar`` as its load joint; the root is the thorax.
 
     Attributes:
         name: Preset name, used in reports.
@@ -174,6 +179,46 @@ class HexapodSpec:
                     f"{leg.tarsus_yaw_deg!r}: expected degrees in (-90, 90)"
                 )
             _solve_tibia_angle(self, leg, _LEG_TYPES[index])
+
+    @property
+    def root_body(self) -> str:
+        """The thorax."""
+        return _ROOT
+
+    @property
+    def root_joints(self) -> tuple[str, ...]:
+        """The thorax's free joint."""
+        return (f"{_ROOT}_root",)
+
+    @property
+    def leg_specs(self) -> tuple[LegSpec, ...]:
+        """The six legs in ``LEG_NAMES`` order, named as :func:`build_hexapod` names them."""
+        return tuple(
+            LegSpec(
+                name=leg,
+                joints=tuple(f"{leg}_{joint}" for joint in JOINT_NAMES),
+                foot_geom=f"{leg}_foot_geom",
+                foot_site=f"{leg}_foot",
+                foot_touch=f"{leg}_foot_touch",
+                load_joint=f"{leg}_TiTar",
+            )
+            for leg in LEG_NAMES
+        )
+
+    @property
+    def ground_contact_geoms(self) -> tuple[str, ...]:
+        """Feet and tarsi: insects stand on the whole tarsus."""
+        return tuple(name for leg in LEG_NAMES
+                     for name in (f"{leg}_foot_geom", f"{leg}_tarsus_geom"))
+
+    @property
+    def model_name(self) -> str:
+        """``hexapod-{name}``."""
+        return f"hexapod-{self.name}"
+
+    def build_mjcf(self) -> MjcfFragment:
+        """The hexapod's MJCF (:func:`build_hexapod`)."""
+        return build_hexapod(self)
 
     def scaled(self, factor: float, name: str) -> HexapodSpec:
         """Geometry scaled by ``factor`` (mechanics unchanged): a starting point for a preset."""
@@ -330,7 +375,7 @@ def preset(name: str) -> HexapodSpec:
         ) from None
 
 
-def build_hexapod(spec: HexapodSpec, root_name: str = "thorax") -> MjcfFragment:
+def build_hexapod(spec: HexapodSpec, root_name: str = _ROOT) -> MjcfFragment:
     """MJCF for a hexapod: a free-floating thorax with six legs, servos and sensors.
 
     Names: the root body is ``root_name``; joints ``{leg}_{ThC|CTr|FTi|TiTar}``;

@@ -94,11 +94,15 @@ from locomotor.neural.decoders import (
     servo_state,
     servo_step_inplace,
 )
+from locomotor.sim.loop import joint_loop
 from locomotor.sim.model import compile_mjcf, compose_mjcf
+from locomotor.sim.observation import Observation
+from locomotor.sim.rates import Rates
 
 __all__ = [
     "EXPERIMENT_ID",
     "PROTOCOLS",
+    "EngagedServo",
     "JointTrace",
     "PreparedRun",
     "SnsJointConfig",
@@ -375,8 +379,67 @@ class JointTrace:
     windows: list
 
 
+class EngagedServo:
+    """The FTi joint's controller: its MN pair drives a servo engaged by the MN activity.
+
+    The decoder turns the pair into the servo's goal, the command; the servo's gains are
+    engaged in proportion to the MN activity (see the module docstring), written into the
+    model before the physics runs. Each step reads the next row of the protocol's voltages.
+
+    Args:
+        prepared: From :func:`prepare` (its model's servo gains are rewritten every step).
+        voltage_mv: (n_steps, 2) MN voltages (extensor, flexor), one row per control step.
+    """
+
+    signal_names = ("commanded_rad", "goal_rad", "engagement")
+
+    def __init__(self, prepared: PreparedRun, voltage_mv: np.ndarray) -> None:
+        model, decoder = prepared.model, prepared.decoder
+        self.model, self.decoder, self.voltage_mv = model, decoder, voltage_mv
+        u = prepared.spec.units
+        self._kp = u.torque(prepared.mechanics.servo_kp)
+        self._kv = u.torque(prepared.mechanics.servo_kv)
+        self._actuator = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, JOINT_NAME)
+        self._lower = float(decoder.lower_limit_rad[0])
+        self._upper = float(decoder.upper_limit_rad[0])
+        self._u_min = float(decoder.min_activation_mv[0])
+        self.goal = servo_state(decoder)
+        self._signals = np.zeros(len(self.signal_names))
+        self._step = 0
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Back to the protocol's first row, the goal at rest (nothing is drawn)."""
+        self.goal = servo_state(self.decoder)
+        self._signals[:] = 0.0
+        self._step = 0
+
+    def step(self, observation: Observation, dt: float) -> np.ndarray:
+        """Decode this step's MN pair, engage the servo, return its goal (rad)."""
+        pair = self.voltage_mv[self._step : self._step + 1]
+        self._step += 1
+        decoder, goal = self.decoder, self.goal
+        target, _ = mn_commands(decoder, pair)
+        active = float(np.clip(np.clip(pair, 0.0, decoder.range_mv).sum() / self._u_min,
+                               0.0, 1.0))
+        if active == 0.0:
+            # Torque off: back-drivable; the goal follows the present position.
+            goal[0] = min(max(float(observation.joint_pos[0]), self._lower), self._upper)
+        else:
+            servo_step_inplace(decoder, goal, pair, dt)
+        model, actuator = self.model, self._actuator
+        model.actuator_gainprm[actuator, 0] = active * self._kp
+        model.actuator_biasprm[actuator, 1] = -active * self._kp
+        model.actuator_biasprm[actuator, 2] = -active * self._kv
+        self._signals[:] = target[0], goal[0], active
+        return goal
+
+    def signals(self) -> np.ndarray:
+        """The decoder's commanded angle, the servo's goal and its engagement."""
+        return self._signals
+
+
 def simulate(prepared: PreparedRun, protocol: str) -> JointTrace:
-    """Run one protocol from rest (fresh MuJoCo data; the model's servo gains are rewritten).
+    """Run one protocol from rest in the closed loop (the model's servo gains are rewritten).
 
     Args:
         prepared: From :func:`prepare`.
@@ -384,52 +447,36 @@ def simulate(prepared: PreparedRun, protocol: str) -> JointTrace:
 
     Returns:
         The trace.
+
+    Raises:
+        SimulationUnstable: The joint's simulation went unstable.
+        KeyboardInterrupt: Ctrl-C stopped it (inside :func:`~locomotor.sim.loop.keep_on_interrupt`
+            too: a trace cut short is not measured).
     """
-    config, decoder, model = prepared.config, prepared.decoder, prepared.model
+    config = prepared.config
     voltage, windows = protocol_voltages(config, protocol)
     n_steps = voltage.shape[0]
-    u = prepared.spec.units
-    kp, kv = u.torque(prepared.mechanics.servo_kp), u.torque(prepared.mechanics.servo_kv)
-    actuator = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, JOINT_NAME)
-    joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, JOINT_NAME)
-    qpos, qvel = int(model.jnt_qposadr[joint]), int(model.jnt_dofadr[joint])
-    lower, upper = float(decoder.lower_limit_rad[0]), float(decoder.upper_limit_rad[0])
-    u_min = float(decoder.min_activation_mv[0])
-    data = mujoco.MjData(model)
-    goal = servo_state(decoder)
-    commanded = np.empty(n_steps)
-    goals = np.empty(n_steps)
-    engagement = np.empty(n_steps)
-    angle = np.empty(n_steps)
-    velocity = np.empty(n_steps)
-    for k in range(n_steps):
-        pair = voltage[k : k + 1]
-        target, _ = mn_commands(decoder, pair)
-        active = float(np.clip(np.clip(pair, 0.0, decoder.range_mv).sum() / u_min, 0.0, 1.0))
-        if active == 0.0:
-            # Torque off: back-drivable; the goal follows the present position.
-            goal[0] = min(max(float(data.qpos[qpos]), lower), upper)
-        else:
-            servo_step_inplace(decoder, goal, pair, config.control_dt_s)
-        model.actuator_gainprm[actuator, 0] = active * kp
-        model.actuator_biasprm[actuator, 1] = -active * kp
-        model.actuator_biasprm[actuator, 2] = -active * kv
-        data.ctrl[actuator] = goal[0]
-        mujoco.mj_step(model, data, nstep=config.substeps)
-        commanded[k] = target[0]
-        goals[k] = goal[0]
-        engagement[k] = active
-        angle[k] = data.qpos[qpos]
-        velocity[k] = data.qvel[qvel]
+    dt = config.control_dt_s
+    rates = Rates(physics_dt=config.physics_dt_s, control_dt=dt, record_dt=dt)
+    loop = joint_loop(prepared.model, rates, (JOINT_NAME,), prepared.spec.units,
+                      EngagedServo(prepared, voltage))
+    result = loop.run(n_steps * dt, np.random.default_rng(prepared.seed))  # nothing is drawn
+    if result.unstable is not None:
+        raise result.unstable
+    if result.interrupted:
+        raise KeyboardInterrupt
+    rec = result.recording
+    # Sample k is the state at the start of step k: the state after step k is sample k + 1.
+    commanded, goal, engagement = rec.signals[:-1].T
     return JointTrace(
         protocol=protocol,
-        time_s=np.arange(1, n_steps + 1) * config.control_dt_s,
+        time_s=np.arange(1, n_steps + 1) * dt,
         voltage_mv=voltage,
-        commanded_rad=commanded,
-        goal_rad=goals,
-        engagement=engagement,
-        angle_rad=angle,
-        velocity_rad_s=velocity,
+        commanded_rad=commanded.copy(),
+        goal_rad=goal.copy(),
+        engagement=engagement.copy(),
+        angle_rad=rec.joint_pos[1:, 0].copy(),
+        velocity_rad_s=rec.joint_vel[1:, 0].copy(),
         windows=windows,
     )
 

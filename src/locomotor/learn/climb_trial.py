@@ -42,7 +42,7 @@ import numpy as np
 from locomotor.control.cpg_walker import N_JOINTS, N_LEGS, CpgWalker
 from locomotor.learn.climbing import ALL_LEGS, CLIMB_PARAMETERS, ClimbPhase, ClimbSensor
 from locomotor.learn.rfg import RandomFunctionGenerator, apply_parameters, parameter_values
-from locomotor.sim.loop import ClosedLoop, check_stability
+from locomotor.sim.loop import ClosedLoop
 
 __all__ = ["ClimbEvent", "ClimbTrial", "RetestStart", "TrialConfig", "TrialResult",
            "draw_retest_start", "perturb_start"]
@@ -223,9 +223,10 @@ class ClimbTrial:
             raise ValueError(f"loop.controller: expected a CpgWalker, got {loop.controller!r}")
         self.loop, self.sensor, self.config = loop, sensor, config
         self.walker: CpgWalker = loop.controller
-        # Joints each phase drives: the energy index sums their range of motion.
+        # Joints each phase drives (command order): the energy index sums their range of motion.
+        joints = loop.index.joint_names
         self._joints = {
-            phase: sorted({3 * leg + p._joint for p in params for leg in p._legs})
+            phase: sorted({joints.index(f"{leg}_{p.joint}") for p in params for leg in p.legs})
             for phase, params in CLIMB_PARAMETERS.items()
         }
         self._qpos = loop.index.joint_qpos
@@ -251,24 +252,15 @@ class ClimbTrial:
         """
         loop = self.loop
         if reset:
-            loop.reset(rng)
+            loop.reset(rng)  # an episode without an end: the trial decides when it stops
             loop.data.qpos[loop.index.root_qpos] += start_offset / loop.units.length
             mujoco.mj_forward(loop.model, loop.data)
         return _TrialRun(self, rng, choose, on_step).run()
 
     def control_step(self) -> str | None:
-        """One control step of the walker; the instability it ran into, or None."""
-        loop = self.loop
-        data = loop.data
-        obs = loop.reader.read(data)
-        data.ctrl[loop.index.actuator] = self.walker.step(obs, loop.rates.control_dt)
-        start = data.time
-        mujoco.mj_step(loop.model, data, loop.rates.substeps)
-        if data.warning.number.any():
-            unstable = check_stability(data, start, loop.index.root_qvel, loop.units.length,
-                                       loop.max_speed)
-            return None if unstable is None else str(unstable)
-        return None
+        """One control step of the walker (:meth:`ClosedLoop.step`); the instability, or None."""
+        unstable = self.loop.step()
+        return None if unstable is None else str(unstable)
 
 
 class _TrialRun:

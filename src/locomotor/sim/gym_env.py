@@ -2,8 +2,8 @@
 
 The environment is the library's closed loop (sensors -> controller ->
 actuators -> physics) with the agent in the controller's seat: each
-:meth:`HexapodEnv.step` applies one action as joint position commands and
-advances the physics by one control step. ``import locomotor`` registers it with
+:meth:`HexapodEnv.step` is one :meth:`~locomotor.sim.loop.ClosedLoop.step` with
+the action as its joint position commands. ``import locomotor`` registers it with
 Gymnasium as ``locomotor/Hexapod-v0``; ``spec.max_episode_steps`` of a made
 environment is its episode length in steps (``duration`` / ``control_dt``).
 
@@ -30,9 +30,8 @@ from gymnasium.envs.registration import EnvSpec
 
 from locomotor import GYM_ENV_ID
 from locomotor.bodies.hexapod import HexapodSpec, preset
-from locomotor.sim.loop import check_stability
+from locomotor.sim.loop import ClosedLoop
 from locomotor.sim.model import build_hexapod_model
-from locomotor.sim.observation import SensorReader
 from locomotor.sim.rates import Rates
 from locomotor.worlds.terrain import World
 
@@ -155,6 +154,7 @@ class HexapodEnv(gymnasium.Env):
 
     Attributes:
         hexapod: The compiled body in its world (spec, model, index).
+        loop: The closed loop the environment steps (no controller: the agent commands).
         model: The MuJoCo model.
         data: The MuJoCo data the environment steps (writable: tests and
             curricula may set a state before a step).
@@ -235,12 +235,13 @@ class HexapodEnv(gymnasium.Env):
             )
 
         self.hexapod = hexapod
+        # The episode judges the body by its fall (height, tilt), not by its speed.
+        self.loop = ClosedLoop(model, rates, index, hexapod.units, None, contact_threshold,
+                               max_speed=math.inf, contact_distance=spec.contact_distance)
         self.model = model
-        self.data = mujoco.MjData(model)
+        self.data = self.loop.data
         self.rates = rates
-        self.reader = SensorReader(
-            hexapod.model, index, hexapod.units, contact_threshold, hexapod.spec.contact_distance
-        )
+        self.reader = self.loop.reader
         self.duration = float(duration)
         self.reward_weights = reward_weights if reward_weights is not None else RewardWeights()
         self.reset_noise = float(reset_noise)
@@ -253,7 +254,6 @@ class HexapodEnv(gymnasium.Env):
         self._standing_height = spec.standing_height
         self._min_cos_tilt = math.cos(math.radians(FALLEN_TILT_DEG))
         self._renderer: mujoco.Renderer | None = None
-        self._step_count = 0
 
         n_joints, n_legs = len(index.joint_names), len(index.leg_names)
         sizes = {
@@ -289,7 +289,10 @@ class HexapodEnv(gymnasium.Env):
         bound[groups["foot_contact"]] = 1.0
         self.observation_space = spaces.Box(low=low, high=bound, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_joints,), dtype=np.float32)
-        self._reset_state()
+        self._command = np.zeros(n_joints)
+        # A valid state to render or step before the first reset; nothing is drawn from
+        # the generator (the loop has no controller and no perturbation).
+        self.loop.reset(np.random.default_rng(0))
 
     @property
     def body_spec(self) -> HexapodSpec:
@@ -342,7 +345,7 @@ class HexapodEnv(gymnasium.Env):
         super().reset(seed=seed)
         if options:
             raise ValueError(f"options = {options!r}: expected None or {{}} (none are supported)")
-        self._reset_state()
+        self.loop.reset(self.np_random)
         index = self.hexapod.index
         noise = self.np_random.uniform(-self.reset_noise, self.reset_noise, len(index.joint_qpos))
         self.data.qpos[index.joint_qpos] += noise
@@ -367,6 +370,8 @@ class HexapodEnv(gymnasium.Env):
             ValueError: The action has the wrong shape or non-finite entries.
             SimulationUnstable: MuJoCo reported a warning or the state became
                 non-finite during the step.
+            RuntimeError: A step after such an instability: the episode is over
+                until :meth:`reset`.
         """
         action = np.asarray(action, dtype=np.float64)
         if action.shape != self.action_space.shape or not np.isfinite(action).all():
@@ -376,12 +381,11 @@ class HexapodEnv(gymnasium.Env):
             )
         clipped = np.clip(action, -1.0, 1.0)
         data, index = self.data, self.hexapod.index
-        data.ctrl[index.actuator] = clipped * self._ctrl_half_range
+        np.multiply(clipped, self._ctrl_half_range, out=self._command)
         x_before = float(data.qpos[index.root_qpos])
-        step_start = float(data.time)
-        mujoco.mj_step(self.model, data, self.rates.substeps)
-        self._raise_if_unstable(step_start)
-        self._step_count += 1
+        unstable = self.loop.step(self._command)
+        if unstable is not None:
+            raise unstable
 
         observation, height, cos_tilt = self._observe()
         displacement = (float(data.qpos[index.root_qpos]) - x_before) * self._length
@@ -393,7 +397,7 @@ class HexapodEnv(gymnasium.Env):
         }
         reward = terms["forward"] + terms["control"]
         terminated = height < FALLEN_HEIGHT_FRACTION or cos_tilt < self._min_cos_tilt
-        truncated = self._step_count >= self._n_steps
+        truncated = self.loop.steps_done >= self._n_steps
         info = self._info(height, cos_tilt)
         info["forward_velocity"] = forward_velocity
         info["reward_terms"] = terms
@@ -418,11 +422,6 @@ class HexapodEnv(gymnasium.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-
-    def _reset_state(self) -> None:
-        mujoco.mj_resetData(self.model, self.data)
-        mujoco.mj_forward(self.model, self.data)
-        self._step_count = 0
 
     def _observe(self) -> tuple[np.ndarray, float, float]:
         """Observation vector, unclipped height (standing heights) and cos of the tilt."""
@@ -450,11 +449,6 @@ class HexapodEnv(gymnasium.Env):
             "body_height": height,
             "tilt_deg": math.degrees(math.acos(min(1.0, max(-1.0, cos_tilt)))),
         }
-
-    def _raise_if_unstable(self, step_start: float) -> None:
-        unstable = check_stability(self.data, step_start)
-        if unstable is not None:
-            raise unstable
 
 
 def register_envs() -> None:

@@ -7,23 +7,14 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from locomotor.bodies.legs import LEG_NAMES, joint_names
+from locomotor.bodies.contract import LeggedBody
 
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
     index = mujoco.mj_name2id(model, kind, name)
     if index < 0:
-        raise ValueError(f"the model has no {kind.name[5:].lower()} named {name!r}")
+        raise ValueError(f"the model has no {kind.name[6:].lower()} named {name!r}")
     return index
-
-
-def _tarsus_qpos(model: mujoco.MjModel, leg_names: tuple[str, ...]) -> np.ndarray:
-    """The qpos addresses of the ``{leg}_TiTar`` joints, or empty when a leg lacks one."""
-    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{leg}_TiTar")
-           for leg in leg_names]
-    if min(ids) < 0:
-        return np.zeros(0, dtype=np.intp)
-    return np.array([model.jnt_qposadr[j] for j in ids], dtype=np.intp)
 
 
 @dataclass(frozen=True)
@@ -39,13 +30,20 @@ class LeggedIndex:
         foot_touch: sensordata address of each foot's touch sensor.
         foot_geom: Geom id of each foot sphere.
         foot_radius: Radius of each foot sphere, model units.
-        root_qpos: qpos address of the free joint (3 position + 4 quaternion).
-        root_qvel: qvel address of the free joint (3 linear + 3 angular).
+        root_qpos: qpos address of the root's first joint (a free joint's 3 position +
+            4 quaternion).
+        root_qvel: qvel address of the free root joint (3 linear + 3 angular); None for a
+            root on slides and hinges, whose speed is not checked.
         root_body: Body id of the root.
         ctrl_low: Lower control limit per actuated joint, rad.
         ctrl_high: Upper control limit per actuated joint, rad.
-        tarsus_qpos: qpos address of each leg's passive tibia-tarsus joint (empty for a
-            body without one).
+        tarsus_qpos: qpos address of each leg's passive load joint (a hexapod's
+            tibia-tarsus joint; empty for a body without one).
+        free_root: Whether the root hangs on a free joint (its pose is then read from
+            qpos; otherwise from the root body's frame).
+        ground_contact_geom: Geom ids of the body's ground-contact geoms.
+        sensor_names: The body's other named sensors.
+        sensor_adr: sensordata addresses of those sensors' values, concatenated in order.
     """
 
     joint_names: tuple[str, ...]
@@ -57,33 +55,39 @@ class LeggedIndex:
     foot_geom: np.ndarray
     foot_radius: np.ndarray
     root_qpos: int
-    root_qvel: int
+    root_qvel: int | None
     root_body: int
     ctrl_low: np.ndarray
     ctrl_high: np.ndarray
     tarsus_qpos: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    free_root: bool = True
+    ground_contact_geom: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    sensor_names: tuple[str, ...] = ()
+    sensor_adr: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
 
     @classmethod
-    def resolve(
-        cls,
-        model: mujoco.MjModel,
-        root: str = "thorax",
-        leg_names: tuple[str, ...] = LEG_NAMES,
-        joints: tuple[str, ...] | None = None,
-    ) -> LeggedIndex:
-        """Resolve names of a body built by :mod:`locomotor.bodies`."""
-        joints = joints if joints is not None else joint_names(leg_names)
+    def resolve(cls, model: mujoco.MjModel, body: LeggedBody) -> LeggedIndex:
+        """Resolve the names ``body`` declares in ``model``, a compiled model of it.
+
+        Raises:
+            ValueError: A declared name is missing from the model, or breaks a convention
+                of :mod:`locomotor.bodies.contract` (an actuated joint that is not a
+                hinge, a foot that is not a sphere, a root neither free nor on slides
+                and hinges, load joints on some legs only).
+        """
         obj = mujoco.mjtObj
+        joints = body.joint_names
         actuator = np.array([_id(model, obj.mjOBJ_ACTUATOR, n) for n in joints], dtype=np.intp)
-        joint_ids = [_id(model, obj.mjOBJ_JOINT, n) for n in joints]
-        touch = [_id(model, obj.mjOBJ_SENSOR, f"{leg}_foot_touch") for leg in leg_names]
-        feet = np.array(
-            [_id(model, obj.mjOBJ_GEOM, f"{leg}_foot_geom") for leg in leg_names], dtype=np.intp
-        )
-        root_joint = _id(model, obj.mjOBJ_JOINT, f"{root}_root")
+        joint_ids = [_hinge(model, n, "actuated joint") for n in joints]
+        legs = body.leg_specs
+        touch = [_id(model, obj.mjOBJ_SENSOR, leg.foot_touch) for leg in legs]
+        feet = np.array([_sphere(model, leg.foot_geom) for leg in legs], dtype=np.intp)
+        root_body = _id(model, obj.mjOBJ_BODY, body.root_body)
+        root_joint, free = _root(model, body.root_joints, root_body)
+        sensors = [_id(model, obj.mjOBJ_SENSOR, n) for n in body.sensor_names]
         return cls(
-            joint_names=tuple(joints),
-            leg_names=tuple(leg_names),
+            joint_names=joints,
+            leg_names=body.leg_names,
             actuator=actuator,
             joint_qpos=np.array([model.jnt_qposadr[j] for j in joint_ids], dtype=np.intp),
             joint_qvel=np.array([model.jnt_dofadr[j] for j in joint_ids], dtype=np.intp),
@@ -91,9 +95,55 @@ class LeggedIndex:
             foot_geom=feet,
             foot_radius=model.geom_size[feet, 0].copy(),
             root_qpos=int(model.jnt_qposadr[root_joint]),
-            root_qvel=int(model.jnt_dofadr[root_joint]),
-            root_body=_id(model, obj.mjOBJ_BODY, root),
+            root_qvel=int(model.jnt_dofadr[root_joint]) if free else None,
+            root_body=root_body,
             ctrl_low=model.actuator_ctrlrange[actuator, 0].copy(),
             ctrl_high=model.actuator_ctrlrange[actuator, 1].copy(),
-            tarsus_qpos=_tarsus_qpos(model, leg_names),
+            tarsus_qpos=_load_qpos(model, body),
+            free_root=free,
+            ground_contact_geom=np.array(
+                [_id(model, obj.mjOBJ_GEOM, n) for n in body.ground_contact_geoms],
+                dtype=np.intp),
+            sensor_names=body.sensor_names,
+            sensor_adr=np.array([model.sensor_adr[s] + i for s in sensors
+                                 for i in range(model.sensor_dim[s])], dtype=np.intp),
         )
+
+
+def _hinge(model: mujoco.MjModel, name: str, what: str) -> int:
+    joint = _id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+    if int(model.jnt_type[joint]) != mujoco.mjtJoint.mjJNT_HINGE:
+        raise ValueError(f"{what} {name!r}: expected a hinge (angles in rad)")
+    return joint
+
+
+def _sphere(model: mujoco.MjModel, name: str) -> int:
+    geom = _id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+    if int(model.geom_type[geom]) != mujoco.mjtGeom.mjGEOM_SPHERE:
+        raise ValueError(f"foot geom {name!r}: expected a sphere (its radius is the foot's)")
+    return geom
+
+
+def _root(model: mujoco.MjModel, names: tuple[str, ...], root_body: int) -> tuple[int, bool]:
+    """The root's first joint and whether it is a free joint."""
+    kinds = mujoco.mjtJoint
+    ids = [_id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in names]
+    types = [int(model.jnt_type[j]) for j in ids]
+    free = types == [kinds.mjJNT_FREE]
+    planar = bool(ids) and all(t in (kinds.mjJNT_SLIDE, kinds.mjJNT_HINGE) for t in types)
+    if not (free or planar) or any(int(model.jnt_bodyid[j]) != root_body for j in ids):
+        raise ValueError(f"root_joints = {names!r}: expected one free joint, or slide and "
+                         "hinge joints, of the root body")
+    return ids[0], free
+
+
+def _load_qpos(model: mujoco.MjModel, body: LeggedBody) -> np.ndarray:
+    """The qpos addresses of the legs' load joints; empty for a body without them."""
+    names = [leg.load_joint for leg in body.leg_specs]
+    if all(name is None for name in names):
+        return np.zeros(0, dtype=np.intp)
+    if any(name is None for name in names):
+        raise ValueError(f"load_joint of legs {[leg.name for leg in body.leg_specs]}: "
+                         f"{names}: expected one on every leg or on none")
+    return np.array([model.jnt_qposadr[_hinge(model, n, "load joint")] for n in names],
+                    dtype=np.intp)

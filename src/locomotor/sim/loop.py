@@ -15,10 +15,11 @@ import numpy as np
 from locomotor.bodies.mjcf import Units
 from locomotor.neural.validation import IntegrationDiverged
 from locomotor.sim.controller import Controller
+from locomotor.sim.fixed_base import JointIndex, JointReader
 from locomotor.sim.index import LeggedIndex
 from locomotor.sim.jit import compile_seconds
-from locomotor.sim.model import HexapodModel
-from locomotor.sim.observation import SensorReader
+from locomotor.sim.model import BodyModel, HexapodModel
+from locomotor.sim.observation import Observation, SensorReader
 from locomotor.sim.perturbation import Perturbation
 from locomotor.sim.rates import Rates
 from locomotor.sim.recorder import Recorder, Recording, RecordingShape
@@ -103,7 +104,8 @@ def keep_on_interrupt() -> Iterator[Interruption]:
     The interrupted run returns what it recorded (``RunResult.interrupted``), so that the
     caller can measure and write it; the interruption it yields says when. A run started
     after that raises ``KeyboardInterrupt`` at once: the user asked the whole job to stop.
-    Outside the block Ctrl-C raises ``KeyboardInterrupt`` as usual.
+    Outside the block, and in :meth:`ClosedLoop.step` anywhere, Ctrl-C raises
+    ``KeyboardInterrupt`` as usual.
     """
     interruption = Interruption()
     token = _INTERRUPTION.set(interruption)
@@ -158,18 +160,58 @@ class RunResult:
         return self.sim_seconds / self.wall_seconds if self.wall_seconds > 0 else math.inf
 
 
+class _NoController:
+    """The controller's seat of a loop whose commands all come from outside (``step(command)``)."""
+
+    signal_names: tuple[str, ...] = ()
+
+    def __init__(self) -> None:
+        self._signals = np.zeros(0)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Nothing to reset, nothing drawn."""
+
+    def step(self, observation: Observation, dt: float) -> np.ndarray:
+        """Refuse: without a controller every step needs its command."""
+        raise RuntimeError("ClosedLoop: no controller was given: expected step(command) "
+                           "with the joint commands")
+
+    def signals(self) -> np.ndarray:
+        """No signals."""
+        return self._signals
+
+
+_NOT_STARTED = "before reset()"
+_BROKEN_OFF = "after an error broke off the episode's last step"
+
+
 class ClosedLoop:
     """One body in one world under one controller.
+
+    Each control step observes the body, asks the controller for joint commands, applies
+    the perturbation and the commands, advances the physics by ``rates.substeps`` steps and
+    checks that the state is still usable; every ``rates.record_every``-th step is
+    recorded. :meth:`run` does a whole recorded episode; :meth:`reset` and :meth:`step`
+    do it one control step at a time (an agent, a learning trial), with the same result::
+
+        loop.reset(rng, duration=1.0)
+        while not loop.done:
+            loop.step()
+        recording = loop.recording()
 
     Args:
         model: Compiled MuJoCo model.
         rates: Physics, control and recording rates (physics_dt must be the model's).
-        index: Resolved names of the body.
+        index: Resolved names of the body: a legged body's
+            (:class:`~locomotor.sim.index.LeggedIndex`), or a fixed-base body's
+            (:class:`~locomotor.sim.fixed_base.JointIndex`, see :func:`joint_loop`).
         units: Units the model was written in.
-        controller: The controller.
+        controller: The controller; None for a loop whose every step gets its command
+            from outside (``step(command)``: an agent in the controller's seat).
         contact_threshold: Foot force that counts as ground contact, N.
         contact_distance: Foot clearance that counts as ground contact, m.
-        max_speed: Root speed above which the body is taken to have flown off, m/s.
+        max_speed: Root speed above which the body is taken to have flown off, m/s
+            (``math.inf``: not checked).
         perturbation: Disturbance applied before every control step's physics, or None.
             It draws from the run's generator after the controller.
     """
@@ -178,9 +220,9 @@ class ClosedLoop:
         self,
         model: mujoco.MjModel,
         rates: Rates,
-        index: LeggedIndex,
+        index: LeggedIndex | JointIndex,
         units: Units,
-        controller: Controller,
+        controller: Controller | None,
         contact_threshold: float,
         max_speed: float,
         contact_distance: float = 0.0,
@@ -196,18 +238,111 @@ class ClosedLoop:
         self.rates = rates
         self.index = index
         self.units = units
-        self.controller = controller
-        self.reader = SensorReader(model, index, units, contact_threshold, contact_distance)
+        self.controller: Controller = _NoController() if controller is None else controller
+        self.reader: SensorReader | JointReader = (
+            JointReader(index) if isinstance(index, JointIndex)
+            else SensorReader(model, index, units, contact_threshold, contact_distance))
         self.max_speed = max_speed
         self.perturbation = perturbation
+        # The rates' ratios, computed once: the loop reads them every step.
+        self._substeps, self._record_every = rates.substeps, rates.record_every
+        # A body without a free root, or an unbounded speed, has no speed to check.
+        self._root_qvel = index.root_qvel if math.isfinite(max_speed) else None
+        # The episode: set by reset(), advanced by step() and run().
+        self._recorder: Recorder | None = None
+        self._n_steps: int | None = None
+        self._steps_done = 0
+        self._unstable: SimulationUnstable | None = None
+        self._ended: str | None = _NOT_STARTED  # why no further step may be taken
 
-    def reset(self, rng: np.random.Generator) -> None:
-        """Put the body at its initial pose and reset the controller from ``rng``."""
+    def reset(self, rng: np.random.Generator, duration: float | None = None) -> None:
+        """Put the body at its initial pose, reset the controller from ``rng``, start an episode.
+
+        Args:
+            rng: Source of all randomness of the episode (the controller draws first,
+                then the perturbation).
+            duration: With a duration, the episode ends after that many seconds and is
+                recorded as :meth:`run` records it (see :meth:`recording`); without one it
+                goes on until the caller stops stepping, and nothing is recorded.
+
+        Raises:
+            ValueError: ``duration`` is shorter than one recording interval, or its
+                recording would not fit in memory (checked before anything changes).
+        """
+        if duration is None:
+            self._begin(rng, None, None)
+        else:
+            self._begin(rng, self.check_run(duration), self.rates.control_steps(duration))
+
+    def _begin(self, rng: np.random.Generator, shape: RecordingShape | None,
+               n_steps: int | None) -> None:
+        """Reset the body, the controller and the perturbation; an episode of ``n_steps``."""
         mujoco.mj_resetData(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         self.controller.reset(rng)
         if self.perturbation is not None:
             self.perturbation.reset(rng)
+        self._recorder = None if shape is None else Recorder(*shape.columns())
+        self._n_steps = n_steps
+        self._steps_done = 0
+        self._unstable = None
+        self._ended = None
+
+    def step(self, command: np.ndarray | None = None) -> SimulationUnstable | None:
+        """One control step: observe, controller, perturbation, actuators, physics, check.
+
+        A recorded step (every ``rates.record_every``-th since the reset) stores the
+        observation, the command and the controller's signals first; the episode's last
+        step also records the state it ends in. Ctrl-C raises ``KeyboardInterrupt`` here as
+        anywhere (only :meth:`run` keeps what was recorded, see :func:`keep_on_interrupt`).
+
+        Args:
+            command: Joint commands (rad, command order) of an agent in the controller's
+                seat; the controller is then neither stepped nor given an observation.
+                None: the controller's commands.
+
+        Returns:
+            The instability this step ran into (the episode then ends), or None. A
+            diverging controller network counts as one.
+
+        Raises:
+            RuntimeError: Before :meth:`reset`, or after the episode ended (its last
+                step, an instability, an error): reset starts another.
+            ValueError: ``command`` does not hold one value per actuated joint.
+        """
+        if self._ended is not None:
+            raise RuntimeError(f"ClosedLoop.step() {self._ended}: expected reset() to start "
+                               "an episode")
+        if command is not None and np.shape(command) != self.index.actuator.shape:
+            raise ValueError(f"command of shape {np.shape(command)}: expected "
+                             f"{self.index.actuator.shape[0]} joint commands")
+        return self._steps(1, None, None, command)
+
+    @property
+    def done(self) -> bool:
+        """Whether the episode is over (no episode started counts as over)."""
+        return self._ended is not None
+
+    @property
+    def steps_done(self) -> int:
+        """Control steps completed since the reset (an unstable one not counted)."""
+        return self._steps_done
+
+    @property
+    def unstable(self) -> SimulationUnstable | None:
+        """The instability that ended the episode, or None."""
+        return self._unstable
+
+    def recording(self) -> Recording:
+        """What the episode has recorded so far (views into the recorder's arrays).
+
+        Raises:
+            RuntimeError: The episode records nothing (reset without a duration).
+        """
+        if self._recorder is None:
+            raise RuntimeError("ClosedLoop.recording(): this episode records nothing: "
+                               "expected reset(rng, duration)")
+        return self._recorder.result()
 
     def run(
         self,
@@ -235,20 +370,23 @@ class ClosedLoop:
             ValueError: ``duration`` is shorter than one recording interval, or its
                 recording would not fit in memory (checked before anything is allocated).
         """
-        recorder = Recorder(*self.check_run(duration).columns())
-        n_steps = self.rates.control_steps(duration)
+        shape = self.check_run(duration)
         interruption = _INTERRUPTION.get()
         if interruption is not None and interruption.time is not None:
             raise KeyboardInterrupt  # an earlier part of the job was interrupted
-        self.reset(rng)
+        n_steps = self.rates.control_steps(duration)
+        self._begin(rng, shape, n_steps)
+        recorder = self._recorder
+        assert recorder is not None
         compiled_before = compile_seconds()
         started = time.perf_counter()
         try:
-            unstable = self._steps(n_steps, recorder, progress, on_sample)
+            unstable = self._steps(n_steps, progress, on_sample)
         except KeyboardInterrupt:
             if interruption is None:
                 raise
             interruption.time = float(self.data.time)
+            self._ended = "after Ctrl-C stopped the run"
             unstable = None
             if recorder.count < recorder.capacity:  # not stopped after the end was recorded
                 # The state the run stopped in ends the recording, as the end of a full run.
@@ -286,43 +424,91 @@ class ClosedLoop:
     def _steps(
         self,
         n_steps: int,
-        recorder: Recorder,
         progress: Callable[[int], None] | None,
         on_sample: Callable[[mujoco.MjData], None] | None,
+        given: np.ndarray | None = None,
     ) -> SimulationUnstable | None:
-        """Run ``n_steps`` control steps from the current state; the instability, or None."""
+        """Advance the episode by ``n_steps`` control steps; the instability, or None.
+
+        The one place the loop's steps are taken, for :meth:`step` and :meth:`run` alike:
+        everything the steps read is looked up once per call, not once per step.
+        """
         model, data = self.model, self.data
-        substeps, control_dt = self.rates.substeps, self.rates.control_dt
-        record_every = self.rates.record_every
+        substeps, control_dt = self._substeps, self.rates.control_dt
+        record_every, recorder = self._record_every, self._recorder
         actuator, controller, reader = self.index.actuator, self.controller, self.reader
-        command = np.zeros(len(actuator))
-        for step in range(n_steps):
-            obs = reader.read(data)
-            try:
-                command = controller.step(obs, control_dt)
-            except IntegrationDiverged as error:
-                # The controller's network blew up: as unstable as a body that does.
-                return SimulationUnstable(data.time, f"controller: {error}")
-            if step % record_every == 0:
-                recorder.record(obs, command, controller.signals())
+        perturbation, root_qvel = self.perturbation, self._root_qvel
+        length, max_speed = self.units.length, self.max_speed
+        first = self._steps_done
+        command = given
+        unstable = None
+        self._ended = _BROKEN_OFF  # until the steps return: an exception leaves it so
+        for step in range(first, first + n_steps):
+            if given is None:
+                obs = reader.read(data)
+                try:
+                    command = controller.step(obs, control_dt)
+                except IntegrationDiverged as error:
+                    # The controller's network blew up: as unstable as a body that does.
+                    unstable = SimulationUnstable(data.time, f"controller: {error}")
+                    break
+            recorded = step % record_every == 0
+            if recorded:
+                if recorder is not None:
+                    recorder.record(obs if given is None else reader.read(data), command,
+                                    controller.signals())
                 if on_sample is not None:
                     on_sample(data)
                 if progress is not None:
                     progress(record_every)
             step_start = data.time
-            if self.perturbation is not None:
-                self.perturbation.apply(data, step_start)
+            if perturbation is not None:
+                perturbation.apply(data, step_start)
             data.ctrl[actuator] = command
             mujoco.mj_step(model, data, substeps)
             # A warning check costs ~1 us, so it runs every step and the
             # reported time is exact; the fuller check runs at the record rate.
-            if data.warning.number.any() or step % record_every == 0:
-                unstable = check_stability(data, step_start, self.index.root_qvel,
-                                           self.units.length, self.max_speed)
+            if data.warning.number.any() or recorded:
+                unstable = check_stability(data, step_start, root_qvel, length, max_speed)
                 if unstable is not None:
-                    return unstable
-        recorder.record(reader.read(data), command, controller.signals())
+                    break
+        if unstable is not None:
+            self._steps_done = step
+            self._unstable = unstable
+            self._ended = f"after the episode ended unstable ({unstable})"
+            return unstable
+        self._steps_done = first + n_steps
+        if self._steps_done == self._n_steps:
+            if recorder is not None:
+                recorder.record(reader.read(data), command, controller.signals())
+            self._ended = f"after the episode's last control step (step {self._n_steps})"
+        else:
+            self._ended = None
         return None
+
+
+def joint_loop(
+    model: mujoco.MjModel,
+    rates: Rates,
+    joints: tuple[str, ...],
+    units: Units,
+    controller: Controller | None,
+) -> ClosedLoop:
+    """The closed loop of a fixed-base body: hinge joints on a mount, no feet, no free root.
+
+    Args:
+        model: Compiled MuJoCo model (each actuator named as its joint).
+        rates: Physics (the model's), control and recording rates.
+        joints: The actuated joints, in command order.
+        units: Units the model was written in.
+        controller: The controller, or None (see :class:`ClosedLoop`).
+
+    Returns:
+        The loop; its observations hold the joint angles and velocities, and it checks
+        each step for MuJoCo warnings and non-finite states (there is no body to fly off).
+    """
+    return ClosedLoop(model, rates, JointIndex.resolve(model, joints), units, controller,
+                      contact_threshold=0.0, max_speed=math.inf)
 
 
 def hexapod_loop(
@@ -342,17 +528,39 @@ def hexapod_loop(
         perturbation: Disturbance applied before every control step's physics, or None.
 
     Returns:
-        The loop; a body moving faster than 100 body lengths per second counts as flown off.
+        The loop of :func:`legged_loop`.
     """
-    spec = hexapod.spec
+    return legged_loop(hexapod, rates, controller, contact_threshold_bw, perturbation)
+
+
+def legged_loop(
+    body: BodyModel,
+    rates: Rates,
+    controller: Controller | None,
+    contact_threshold_bw: float = 5e-4,
+    perturbation: Perturbation | None = None,
+) -> ClosedLoop:
+    """The closed loop of any compiled legged body, with the body's own contact settings.
+
+    Args:
+        body: The compiled body and world (:func:`~locomotor.sim.model.build_body_model`).
+        rates: Physics (the model's), control and recording rates.
+        controller: The controller, or None (see :class:`ClosedLoop`).
+        contact_threshold_bw: Foot force counted as ground contact, share of body weight.
+        perturbation: Disturbance applied before every control step's physics, or None.
+
+    Returns:
+        The loop; a body on a free root moving faster than 100 body lengths per second
+        counts as flown off.
+    """
     return ClosedLoop(
-        hexapod.model,
+        body.model,
         rates,
-        hexapod.index,
-        spec.units,
+        body.index,
+        body.units,
         controller,
-        contact_threshold=contact_threshold_bw * hexapod.weight,
-        max_speed=100 * spec.body_length,
-        contact_distance=spec.contact_distance,
+        contact_threshold=contact_threshold_bw * body.weight,
+        max_speed=100 * body.body.body_length,
+        contact_distance=body.body.contact_distance,
         perturbation=perturbation,
     )

@@ -1,4 +1,7 @@
-"""Join a body and a world into one compiled MuJoCo model."""
+"""Join a legged body and a world into one compiled MuJoCo model.
+
+Any :class:`~locomotor.bodies.contract.LeggedBody` builds: a hexapod, a quadruped, a hopper.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +11,8 @@ from dataclasses import dataclass
 
 import mujoco
 
-from locomotor.bodies.hexapod import HexapodSpec, build_hexapod
+from locomotor.bodies.contract import LeggedBody
+from locomotor.bodies.hexapod import HexapodSpec
 from locomotor.bodies.mjcf import SI, MjcfFragment, Units, element
 from locomotor.sim.index import LeggedIndex
 from locomotor.worlds.terrain import FlatWorld, World
@@ -84,19 +88,18 @@ def compile_mjcf(xml: str) -> mujoco.MjModel:
         raise ValueError(f"MuJoCo could not compile the model: {error}") from None
 
 
-
 @dataclass(frozen=True)
-class HexapodModel:
-    """A compiled hexapod in a world, with its names resolved.
+class BodyModel:
+    """A compiled legged body in a world, with its names resolved.
 
     Attributes:
-        spec: The body specification.
+        body: The body, as the contract describes it.
         xml: The MJCF text it was compiled from.
         model: The compiled model.
         index: Resolved joint, actuator and sensor indices.
     """
 
-    spec: HexapodSpec
+    body: LeggedBody
     xml: str
     model: mujoco.MjModel
     index: LeggedIndex
@@ -104,7 +107,7 @@ class HexapodModel:
     @property
     def units(self) -> Units:
         """The units the model is written in."""
-        return self.spec.units
+        return self.body.units
 
     @property
     def weight(self) -> float:
@@ -113,24 +116,52 @@ class HexapodModel:
         return mass * 9.81
 
 
+@dataclass(frozen=True)
+class HexapodModel(BodyModel):
+    """A compiled hexapod in a world: a :class:`BodyModel` whose body is a hexapod."""
+
+    body: HexapodSpec
+
+    @property
+    def spec(self) -> HexapodSpec:
+        """The hexapod's specification (its body)."""
+        return self.body
+
+
+def build_body_model(
+    body: LeggedBody, world: World | None = None, physics_dt: float | None = None
+) -> BodyModel:
+    """Compile ``body`` standing at the origin of ``world`` (flat ground by default).
+
+    Args:
+        body: Any legged body.
+        world: The world; flat ground when None.
+        physics_dt: Physics step, s; the body's recommended step when None.
+
+    Raises:
+        ValueError: The body's names collide, or the compiled model lacks one of them.
+    """
+    body.check_contract()
+    xml, model = _compile(body, world, physics_dt)
+    return BodyModel(body=body, xml=xml, model=model, index=LeggedIndex.resolve(model, body))
+
+
 def build_hexapod_model(
     spec: HexapodSpec, world: World | None = None, physics_dt: float | None = None
 ) -> HexapodModel:
-    """Compile ``spec`` standing at the origin of ``world`` (flat ground by default).
+    """Compile the hexapod ``spec`` as :func:`build_body_model` does (``.spec`` typed)."""
+    xml, model = _compile(spec, world, physics_dt)
+    return HexapodModel(body=spec, xml=xml, model=model, index=LeggedIndex.resolve(model, spec))
 
-    Args:
-        spec: Hexapod body specification.
-        world: The world; flat ground when None.
-        physics_dt: Physics step, s; the body's recommended step when None.
-    """
+
+def _compile(body: LeggedBody, world: World | None,
+             physics_dt: float | None) -> tuple[str, mujoco.MjModel]:
     world = world if world is not None else FlatWorld()
-    dt = spec.physics_dt if physics_dt is None else physics_dt
     xml = compose_mjcf(
-        [world.build(spec.units), build_hexapod(spec)],
-        physics_dt=dt,
-        contact_timeconst=spec.contact_timeconst,
-        units=spec.units,
-        model_name=f"hexapod-{spec.name}",
+        [world.build(body.units), body.build_mjcf()],
+        physics_dt=body.physics_dt if physics_dt is None else physics_dt,
+        contact_timeconst=body.contact_timeconst,
+        units=body.units,
+        model_name=body.model_name,
     )
-    model = compile_mjcf(xml)
-    return HexapodModel(spec=spec, xml=xml, model=model, index=LeggedIndex.resolve(model))
+    return xml, compile_mjcf(xml)

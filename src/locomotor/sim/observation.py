@@ -14,6 +14,19 @@ from locomotor.sim.index import LeggedIndex
 CLEARANCE_CUTOFF = 1e3
 """Clearance reported when no ground lies below a foot, m."""
 
+_SENSOR = mujoco.mjtSensor
+SENSOR_DIMENSIONS: dict[int, tuple[int, int]] = {
+    int(kind): powers for kind, powers in (
+        (_SENSOR.mjSENS_ACCELEROMETER, (0, 1)), (_SENSOR.mjSENS_VELOCIMETER, (0, 1)),
+        (_SENSOR.mjSENS_FRAMEPOS, (0, 1)), (_SENSOR.mjSENS_FRAMELINVEL, (0, 1)),
+        (_SENSOR.mjSENS_FRAMELINACC, (0, 1)), (_SENSOR.mjSENS_SUBTREECOM, (0, 1)),
+        (_SENSOR.mjSENS_GYRO, (0, 0)), (_SENSOR.mjSENS_FRAMEQUAT, (0, 0)),
+        (_SENSOR.mjSENS_FRAMEANGVEL, (0, 0)), (_SENSOR.mjSENS_TOUCH, (1, 1)),
+        (_SENSOR.mjSENS_FORCE, (1, 1)), (_SENSOR.mjSENS_TORQUE, (1, 2)),
+    )
+}
+"""Sensor kinds read out in SI: the powers of the model's mass and length units they carry."""
+
 
 @dataclass
 class Observation:
@@ -29,12 +42,17 @@ class Observation:
             it, m (capped at ``CLEARANCE_CUTOFF`` body-free metres; 0 when pressed in).
         body_pos: Root position, m (world frame).
         body_quat: Root orientation quaternion (w, x, y, z).
-        tarsus_angle: Deflection of each leg's passive tibia-tarsus joint from rest, rad
-            (0 for a body without one): what a leg's strain sensors see of its load.
+        tarsus_angle: Deflection of each leg's passive load joint from rest, rad (a
+            hexapod's tibia-tarsus joint; 0 for a body without one): what a leg's strain
+            sensors see of its load.
+        sensors: Values of the body's other named sensors (``LeggedIndex.sensor_names``),
+            concatenated; in SI for the kinds :data:`SENSOR_DIMENSIONS` lists, as MuJoCo
+            gives them otherwise.
     """
 
     n_joints: int
     n_legs: int
+    n_sensor_values: int = 0
     time: float = 0.0
     joint_pos: np.ndarray = field(init=False)
     joint_vel: np.ndarray = field(init=False)
@@ -44,6 +62,7 @@ class Observation:
     body_pos: np.ndarray = field(init=False)
     body_quat: np.ndarray = field(init=False)
     tarsus_angle: np.ndarray = field(init=False)
+    sensors: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
         self.joint_pos = np.zeros(self.n_joints)
@@ -54,6 +73,7 @@ class Observation:
         self.body_pos = np.zeros(3)
         self.body_quat = np.array([1.0, 0.0, 0.0, 0.0])
         self.tarsus_angle = np.zeros(self.n_legs)
+        self.sensors = np.zeros(self.n_sensor_values)
 
 
 class SensorReader:
@@ -62,6 +82,9 @@ class SensorReader:
     A foot is in contact when its touch force exceeds ``contact_threshold``
     or, with ``contact_distance > 0``, when its underside is within that
     distance of the ground straight below (a ray cast against world geoms).
+
+    The root pose of a free root is read from its joint; that of a root on slides and
+    hinges from the root body's frame, as the last physics step's kinematics left it.
 
     Args:
         model: The compiled model (the clearance rays need it).
@@ -103,7 +126,10 @@ class SensorReader:
         self.contact_threshold = contact_threshold
         self._pos = slice(index.root_qpos, index.root_qpos + 3)
         self._quat = slice(index.root_qpos + 3, index.root_qpos + 7)
-        self.observation = Observation(len(index.joint_names), len(index.leg_names))
+        self._root_body = None if index.free_root else index.root_body
+        self._sensor_scale = _sensor_scale(model, index, units)
+        self.observation = Observation(len(index.joint_names), len(index.leg_names),
+                                       len(index.sensor_adr))
 
     def read(self, data: mujoco.MjData) -> Observation:
         """Update and return the observation for the current state of ``data``."""
@@ -116,14 +142,21 @@ class SensorReader:
         np.greater(obs.foot_force, self.contact_threshold, out=obs.foot_contact)
         if self.contact_distance > 0:
             self._clearance(data, obs)
-        np.multiply(data.qpos[self._pos], self.length, out=obs.body_pos)
-        obs.body_quat[:] = data.qpos[self._quat]
+        if self._root_body is None:
+            np.multiply(data.qpos[self._pos], self.length, out=obs.body_pos)
+            obs.body_quat[:] = data.qpos[self._quat]
+        else:
+            np.multiply(data.xpos[self._root_body], self.length, out=obs.body_pos)
+            obs.body_quat[:] = data.xquat[self._root_body]
         if self.index.tarsus_qpos.size:
             np.take(data.qpos, self.index.tarsus_qpos, out=obs.tarsus_angle)
+        if self.index.sensor_adr.size:
+            np.take(data.sensordata, self.index.sensor_adr, out=obs.sensors)
+            obs.sensors *= self._sensor_scale
         return obs
 
     def _clearance(self, data: mujoco.MjData, obs: Observation) -> None:
-        # MuJoCo casts one ray per call; six calls cost ~8 us per control step.
+        # MuJoCo casts one ray per call: ~1.3 us per foot and control step.
         model, xpos, down, hit, groups = self.model, data.geom_xpos, self._down, self._hit, \
             self._world_only
         for leg, (geom, radius) in enumerate(self._feet):
@@ -135,3 +168,13 @@ class SensorReader:
         np.logical_or(
             obs.foot_contact, obs.foot_clearance < self.contact_distance, out=obs.foot_contact
         )
+
+
+def _sensor_scale(model: mujoco.MjModel, index: LeggedIndex, units: Units) -> np.ndarray:
+    """Per value of ``index.sensor_adr``, the factor from model units to SI."""
+    scale = []
+    for name in index.sensor_names:
+        sensor = model.sensor(name)
+        mass, length = SENSOR_DIMENSIONS.get(int(sensor.type[0]), (0, 0))
+        scale += [units.mass**mass * units.length**length] * int(sensor.dim[0])
+    return np.array(scale)

@@ -1,0 +1,156 @@
+"""The legged-body contract: what :mod:`locomotor.sim` needs to know of any legged body.
+
+A body with any number of legs (a hexapod, a quadruped, a one-legged hopper) describes
+itself as a :class:`LeggedBody`: its root body and the joints that carry it, its legs in
+order (each with its actuated joints, its foot and the foot's touch sensor), the geoms
+that may touch the ground in normal locomotion, its other named sensors, its size and
+units, and a builder of its MJCF. :func:`locomotor.sim.model.build_body_model` compiles
+any such body into a world, and the closed loop takes the leg count and every name from
+it; nothing in ``sim/`` assumes six legs.
+
+Conventions every body keeps (the readers rely on them):
+
+- every actuated joint is a hinge driven by one actuator of the same name; commands and
+  readings are in radians;
+- a foot is a sphere geom (its radius sets the foot's ground clearance), with a touch
+  sensor on a site around it;
+- the root carries either one free joint, or slide and hinge joints to the world (a
+  planar or boom-mounted body).
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+
+from locomotor.bodies.mjcf import MjcfFragment, Units
+
+
+@dataclass(frozen=True)
+class LegSpec:
+    """The names that make up one leg.
+
+    Attributes:
+        name: The leg's name (a recording's foot column is named by it).
+        joints: Actuated hinge joints, proximal to distal; each has an actuator of that name.
+        foot_geom: The sphere geom at the leg's end (its end effector).
+        foot_site: The site the foot's touch sensor covers.
+        foot_touch: The foot's touch sensor.
+        load_joint: A passive, spring-loaded joint whose deflection from rest is the
+            leg's load signal (a hexapod's tibia-tarsus joint), or None.
+    """
+
+    name: str
+    joints: tuple[str, ...]
+    foot_geom: str
+    foot_site: str
+    foot_touch: str
+    load_joint: str | None = None
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            raise ValueError("LegSpec.name = '': expected a leg name")
+        if not self.joints:
+            raise ValueError(f"LegSpec({self.name!r}).joints = (): expected one or more "
+                             "actuated joints")
+
+
+class LeggedBody(abc.ABC):
+    """A legged body as :mod:`locomotor.sim` builds and reads it.
+
+    Concrete bodies are frozen dataclasses that provide the attributes below as fields and
+    implement the abstract members; the rest is derived here.
+
+    Attributes:
+        name: Preset name, used in reports.
+        units: Model units the MJCF is written in.
+        physics_dt: Recommended physics step, s.
+        contact_timeconst: Contact solref time constant, s (>= 2 x physics_dt).
+        contact_distance: A foot closer than this to the ground below it counts as on
+            the ground, m (0: only the touch force counts).
+        standing_height: Height of the root body above the ground at rest, m.
+        body_length: Fore-aft length of the body, m (speeds in body lengths per second).
+    """
+
+    name: str
+    units: Units
+    physics_dt: float
+    contact_timeconst: float
+    contact_distance: float
+    standing_height: float
+    body_length: float
+
+    @property
+    @abc.abstractmethod
+    def root_body(self) -> str:
+        """Name of the root body (the trunk, thorax...)."""
+
+    @property
+    @abc.abstractmethod
+    def root_joints(self) -> tuple[str, ...]:
+        """Joints between the world and the root: one free joint, or slides and hinges."""
+
+    @property
+    @abc.abstractmethod
+    def leg_specs(self) -> tuple[LegSpec, ...]:
+        """The legs, in the order of a recording's foot columns."""
+
+    @abc.abstractmethod
+    def build_mjcf(self) -> MjcfFragment:
+        """The body's MJCF: the root standing at the origin, its actuators and sensors."""
+
+    @property
+    def model_name(self) -> str:
+        """Name of a compiled model of this body."""
+        return self.name
+
+    @property
+    def leg_names(self) -> tuple[str, ...]:
+        """Leg names in order."""
+        return tuple(leg.name for leg in self.leg_specs)
+
+    @property
+    def n_legs(self) -> int:
+        """Number of legs."""
+        return len(self.leg_specs)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Actuated joints in command order: each leg's joints, legs in order."""
+        return tuple(joint for leg in self.leg_specs for joint in leg.joints)
+
+    @property
+    def end_effectors(self) -> tuple[str, ...]:
+        """The foot geom of each leg, legs in order."""
+        return tuple(leg.foot_geom for leg in self.leg_specs)
+
+    @property
+    def ground_contact_geoms(self) -> tuple[str, ...]:
+        """Geoms expected to touch the ground in normal locomotion (default: the feet).
+
+        Any other geom of the body on the ground (a trunk, a knee) is a fall or a stumble.
+        """
+        return self.end_effectors
+
+    @property
+    def sensor_names(self) -> tuple[str, ...]:
+        """Named sensors beyond the foot touch sensors (an IMU's gyro, accelerometer...)."""
+        return ()
+
+    def check_contract(self) -> None:
+        """Refuse a body whose names collide.
+
+        Raises:
+            ValueError: The body has no leg, two legs share a name, or two legs a joint.
+        """
+        what = f"{type(self).__name__}({self.name!r})"
+        if not self.leg_specs:
+            raise ValueError(f"{what}.leg_specs = (): expected one or more legs")
+        _check_unique(f"{what}.leg_names", self.leg_names)
+        _check_unique(f"{what}.joint_names", self.joint_names)
+
+
+def _check_unique(what: str, names: tuple[str, ...]) -> None:
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise ValueError(f"{what}: {repeated} named more than once: expected unique names")

@@ -1,0 +1,159 @@
+"""A toy one-legged hopper: a trunk on a boom, a hip servo and a passive elastic knee.
+
+The trunk slides fore-aft (``trunk_x``) and up-down (``trunk_z``) in the sagittal plane and
+does not pitch, as a hopper held on a boom. Its one leg ``leg`` has a hip (``hip``, a
+position servo; positive = foot forward) and a knee (``knee``) that only a torsion spring
+and a damper hold: the knee's deflection is the leg's load signal. At rest the thigh leans
+forward and the shank back, so that the foot lies straight below the hip.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from locomotor.bodies.contract import LeggedBody, LegSpec
+from locomotor.bodies.limbs import (
+    ServoJoint,
+    foot,
+    hinge,
+    position_servo,
+    robot_geom,
+    segment,
+    servo_hinge,
+    zigzag_leg,
+)
+from locomotor.bodies.mjcf import SI, MjcfFragment, Units, element
+
+_ROOT = "trunk"
+_LEG = "leg"
+
+
+@dataclass(frozen=True)
+class HopperSpec(LeggedBody):
+    """A one-legged body on a boom (SI values).
+
+    Attributes:
+        name: Preset name.
+        body_length: Trunk length, m.
+        trunk_radius: Trunk capsule radius, m.
+        trunk_mass: Trunk mass, kg.
+        thigh: Thigh length, m.
+        shank: Shank length, m.
+        segment_mass: Mass of the thigh and of the shank, kg.
+        leg_radius: Segment capsule radius, m.
+        foot_radius: Foot sphere radius, m.
+        bend_deg: Thigh lean forward of the vertical at rest, degrees.
+        hip: The hip servo.
+        knee_k: Knee torsion spring, N m/rad (rest at the standing posture).
+        knee_damping: Knee damper, N m s/rad.
+        knee_range_deg: Symmetric knee range about rest, degrees.
+        friction: Foot sliding friction.
+        units: Model units.
+        physics_dt: Recommended physics step, s.
+        contact_timeconst: Contact solref time constant, s.
+        contact_distance: Foot clearance that counts as ground contact, m.
+    """
+
+    name: str
+    body_length: float
+    trunk_radius: float
+    trunk_mass: float
+    thigh: float
+    shank: float
+    segment_mass: float
+    leg_radius: float
+    foot_radius: float
+    bend_deg: float
+    hip: ServoJoint
+    knee_k: float
+    knee_damping: float
+    knee_range_deg: float = 60.0
+    friction: float = 1.0
+    units: Units = SI
+    physics_dt: float = 5e-4
+    contact_timeconst: float = 4e-3
+    contact_distance: float = 0.0
+
+    def __post_init__(self) -> None:
+        for key in ("body_length", "trunk_radius", "trunk_mass", "thigh", "shank",
+                    "segment_mass", "leg_radius", "foot_radius", "knee_k", "physics_dt",
+                    "contact_timeconst"):
+            value = getattr(self, key)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"HopperSpec.{key} = {value!r}: expected a finite value > 0")
+        zigzag_leg(self.thigh, self.shank, self.bend_deg)  # refuses a leg that cannot stand
+
+    @property
+    def standing_height(self) -> float:
+        """Trunk centre (the hip) above the ground at rest, m."""
+        knee, ankle = zigzag_leg(self.thigh, self.shank, self.bend_deg)
+        return -(knee[2] + ankle[2]) + self.foot_radius
+
+    @property
+    def root_body(self) -> str:
+        """The trunk."""
+        return _ROOT
+
+    @property
+    def root_joints(self) -> tuple[str, ...]:
+        """The boom's fore-aft and vertical slides."""
+        return (f"{_ROOT}_x", f"{_ROOT}_z")
+
+    @property
+    def leg_specs(self) -> tuple[LegSpec, ...]:
+        """The one leg: the hip actuated, the knee its load joint."""
+        return (LegSpec(_LEG, ("hip",), f"{_LEG}_foot_geom", f"{_LEG}_foot",
+                        f"{_LEG}_foot_touch", load_joint="knee"),)
+
+    @property
+    def model_name(self) -> str:
+        """``hopper-{name}``."""
+        return f"hopper-{self.name}"
+
+    def build_mjcf(self) -> MjcfFragment:
+        """The trunk on its slides at standing height, the leg, the hip servo, the foot sensor."""
+        u, fragment = self.units, MjcfFragment()
+        knee, ankle = zigzag_leg(self.thigh, self.shank, self.bend_deg)
+        trunk = element("body", name=_ROOT, pos=(0.0, 0.0, u.len(self.standing_height)))
+        for axis_name, axis in (("x", (1, 0, 0)), ("z", (0, 0, 1))):
+            trunk.append(element("joint", name=f"{_ROOT}_{axis_name}", type="slide", axis=axis))
+        half = self.body_length / 2 - self.trunk_radius
+        trunk.append(robot_geom(
+            f"{_ROOT}_geom", type="capsule", mass=u.kg(self.trunk_mass),
+            fromto=u.lens((-half, 0, 0, half, 0, 0)), size=(u.len(self.trunk_radius),),
+            rgba="0.35 0.4 0.5 1"))
+        thigh = element("body", name="thigh")
+        thigh.append(servo_hinge(u, "hip", self.hip))
+        thigh.append(segment(u, "thigh_geom", knee, self.leg_radius, self.segment_mass))
+        shank = element("body", name="shank", pos=u.lens(knee))
+        shank.append(hinge(u, "knee", self.knee_range_deg, self.knee_k, self.knee_damping))
+        shank.append(segment(u, "shank_geom", ankle, self.leg_radius, self.segment_mass))
+        geom, site, touch = foot(u, _LEG, ankle, self.foot_radius, self.friction)
+        shank.extend((geom, site))
+        thigh.append(shank)
+        trunk.append(thigh)
+        fragment.worldbody.append(trunk)
+        fragment.actuators.append(position_servo(u, "hip", self.hip))
+        fragment.sensors.append(touch)
+        return fragment
+
+
+def toy_hopper() -> HopperSpec:
+    """A 2.2 kg hopper standing 32 cm high on a 60 N m/rad knee spring."""
+    return HopperSpec(
+        name="toy",
+        body_length=0.30,
+        trunk_radius=0.05,
+        trunk_mass=2.0,
+        thigh=0.16,
+        shank=0.16,
+        segment_mass=0.1,
+        leg_radius=0.015,
+        foot_radius=0.02,
+        bend_deg=20.0,
+        hip=ServoJoint(kp=30.0, kv=0.3, max_torque=15.0, damping=0.1, armature=0.002,
+                       range_deg=60.0),
+        knee_k=60.0,
+        knee_damping=0.5,
+    )

@@ -1,0 +1,120 @@
+"""MJCF pieces that the simple legged bodies share: segments, hinges, servos, feet.
+
+Every value is given in SI and written through the body's :class:`~locomotor.bodies.mjcf.Units`.
+Robot geoms collide with the world only (:mod:`locomotor.bodies.mjcf`'s collision bits).
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+
+from locomotor.bodies.mjcf import (
+    HIDDEN_SITE_GROUP,
+    ROBOT_CONAFFINITY,
+    ROBOT_CONTYPE,
+    ROBOT_GROUP,
+    Units,
+    element,
+)
+
+PITCH_AXIS = (0.0, -1.0, 0.0)
+"""Hinge axis about -y: a positive angle swings a hanging segment's tip forward (+x)."""
+
+
+@dataclass(frozen=True)
+class ServoJoint:
+    """A hinge under a position servo, with a parallel damper.
+
+    Attributes:
+        kp: Servo stiffness, N m/rad.
+        kv: Servo velocity gain, N m s/rad.
+        max_torque: Servo torque limit, N m.
+        damping: Parallel damper, N m s/rad.
+        armature: Reflected rotor inertia, kg m^2.
+        range_deg: Symmetric joint range about rest, degrees.
+    """
+
+    kp: float
+    kv: float
+    max_torque: float
+    damping: float
+    armature: float
+    range_deg: float
+
+    def __post_init__(self) -> None:
+        for name in ("kp", "kv", "max_torque", "damping", "armature", "range_deg"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"ServoJoint.{name} = {value!r}: expected a finite value >= 0")
+
+
+def hinge(units: Units, name: str, range_deg: float, stiffness: float = 0.0,
+          damping: float = 0.0, armature: float = 0.0) -> ET.Element:
+    """A limited pitch hinge (SI stiffness N m/rad, damping N m s/rad, armature kg m^2)."""
+    limit = math.radians(range_deg)
+    return element("joint", name=name, type="hinge", axis=PITCH_AXIS,
+                   stiffness=units.torque(stiffness), damping=units.torque(damping),
+                   armature=units.torque(armature), range=(-limit, limit), limited="true")
+
+
+def servo_hinge(units: Units, name: str, joint: ServoJoint) -> ET.Element:
+    """The hinge of a servo joint (no spring: the servo holds the rest posture)."""
+    return hinge(units, name, joint.range_deg, 0.0, joint.damping, joint.armature)
+
+
+def position_servo(units: Units, name: str, joint: ServoJoint) -> ET.Element:
+    """A position actuator named as the joint it drives, over the joint's range."""
+    limit = math.radians(joint.range_deg)
+    torque = units.torque(joint.max_torque)
+    return element("position", name=name, joint=name, kp=units.torque(joint.kp),
+                   kv=units.torque(joint.kv), ctrlrange=(-limit, limit),
+                   forcerange=(-torque, torque))
+
+
+def robot_geom(name: str, **attributes: object) -> ET.Element:
+    """A geom of the body: it collides with the world only, and is drawn in the robot's group."""
+    return element("geom", name=name, contype=ROBOT_CONTYPE, conaffinity=ROBOT_CONAFFINITY,
+                   group=str(ROBOT_GROUP), **attributes)
+
+
+def segment(units: Units, name: str, end: tuple[float, float, float], radius: float,
+            mass: float) -> ET.Element:
+    """A capsule from a body's origin to ``end`` (m), of ``mass`` kg."""
+    return robot_geom(name, type="capsule", fromto=(0.0, 0.0, 0.0, *units.lens(end)),
+                      size=(units.len(radius),), mass=units.kg(mass), rgba="0.5 0.5 0.55 1")
+
+
+def foot(units: Units, leg: str, pos: tuple[float, float, float], radius: float,
+         friction: float) -> tuple[ET.Element, ET.Element, ET.Element]:
+    """A leg's foot: a massless sphere, a site around it and the site's touch sensor.
+
+    Names: ``{leg}_foot_geom``, ``{leg}_foot``, ``{leg}_foot_touch``.
+    """
+    geom = robot_geom(f"{leg}_foot_geom", type="sphere", pos=units.lens(pos),
+                      size=(units.len(radius),), mass=units.kg(0.0),
+                      friction=(friction, 0.005, 1e-4), rgba="0.15 0.15 0.15 1")
+    site = element("site", name=f"{leg}_foot", type="sphere", pos=units.lens(pos),
+                   size=(units.len(1.5 * radius),), group=str(HIDDEN_SITE_GROUP))
+    touch = element("touch", name=f"{leg}_foot_touch", site=f"{leg}_foot")
+    return geom, site, touch
+
+
+def zigzag_leg(thigh: float, shank: float, bend_deg: float) -> tuple[
+        tuple[float, float, float], tuple[float, float, float]]:
+    """Knee and foot offsets (m) of a two-segment leg whose foot lies straight below its hip.
+
+    The thigh leans forward by ``bend_deg`` from the vertical; the shank leans back so far
+    that the foot ends below the hip.
+
+    Returns:
+        The knee relative to the hip, and the foot relative to the knee.
+    """
+    lean = math.radians(bend_deg)
+    knee = (thigh * math.sin(lean), 0.0, -thigh * math.cos(lean))
+    drop = shank**2 - knee[0] ** 2
+    if drop <= 0:
+        raise ValueError(f"bend_deg = {bend_deg!r}: the shank ({shank!r} m) cannot reach below "
+                         "the hip; expected a smaller bend")
+    return knee, (-knee[0], 0.0, -math.sqrt(drop))
