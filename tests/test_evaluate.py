@@ -1,48 +1,53 @@
-"""``evaluate(config, seed)`` of an experiment: results in memory, no file written.
+"""``evaluate(config, seed)`` of every experiment: results in memory, no file written.
 
-Each experiment here runs in a child process whose working directory is an empty folder,
-with an audit hook that records every file opened for writing and every folder made,
-renamed or removed. Writes to the compiled-kernel and set-up caches (numba's and
-:mod:`locomotor.cache`) are infrastructure, so the checked evaluation runs after a first
-one has filled them.
+Every registered experiment's module has ``evaluate(config, seed)`` and ``report(result,
+out_dir)``; ``run`` is the two. Each experiment here runs with the short overrides of the
+recorded metrics (``tests/data/metrics_seed0_short.json``) in a child process whose
+working directory is an empty folder, with an audit hook that records every file opened
+for writing and every folder made, renamed or removed. Writes to the compiled-kernel and
+set-up caches (numba's and :mod:`locomotor.cache`) are infrastructure, so the checked
+evaluation runs after a first one has filled them.
 """
 
 from __future__ import annotations
 
+import importlib
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
-from locomotor.experiments import (
-    hexapod_cpg,
-    mb_readout,
-    sns_proprioception,
-    sns_strain_filter,
-    sns_walk,
-    walknet,
-    walknet_compare,
-)
-from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.config import apply_overrides
+from locomotor.experiments.registry import RunOptions, get, specs
 
-SHORT = {
-    "hexapod_cpg": ("HexapodCpgConfig", {"duration": 0.5, "warmup_s": 0.1}),
-    "sns_walk": ("SnsWalkConfig", {"duration": 2.0, "warmup_s": 0.5}),
-    "mb_readout": ("MbReadoutConfig", {"single_epochs": 2, "pair_epochs": 2}),
-    "sns_strain_filter": ("SnsStrainFilterConfig", {}),
-    "sns_proprioception": ("SnsProprioceptionConfig", {"walk_s": 1.0, "walk_warmup_s": 0.5}),
-    "walknet": ("WalknetConfig", {"duration": 0.6, "warmup_s": 0.2}),
-    "walknet_compare": ("WalknetCompareConfig", {"duration": 0.6, "warmup_s": 0.2,
-                                                 "window_s": 0.3}),
-}
+RECORDED = json.loads((Path(__file__).parent / "data" / "metrics_seed0_short.json")
+                      .read_text())["experiments"]
+TIMING = {"wall_seconds", "wall_seconds_this_call", "real_time_factor", "compile_seconds"}
+
+
+def short_config(experiment_id):
+    experiment = get(experiment_id)
+    overrides = RECORDED[experiment_id]["overrides"]
+    return apply_overrides(experiment.default_config, overrides, experiment_id)
+
+
+def module_of(experiment_id):
+    return importlib.import_module(specs()[experiment_id].run.split(":")[0])
+
 
 CHILD = """
 import json, os, sys
+
+from locomotor.experiments.config import apply_overrides
+from locomotor.experiments.registry import get, specs
 import importlib
 
-module = importlib.import_module("locomotor.experiments." + sys.argv[1])
-config = getattr(module, sys.argv[2])(**json.loads(sys.argv[3]))
+experiment_id, overrides = sys.argv[1], json.loads(sys.argv[2])
+experiment = get(experiment_id)
+module = importlib.import_module(specs()[experiment_id].run.split(":")[0])
+config = apply_overrides(experiment.default_config, overrides, experiment_id)
 module.evaluate(config, 0)  # fills the caches
 writes = []
 WRITING = os.O_WRONLY | os.O_RDWR | os.O_CREAT | os.O_APPEND | os.O_TRUNC
@@ -65,12 +70,19 @@ print(json.dumps({"writes": writes, "files": os.listdir("."),
 """
 
 
-@pytest.mark.parametrize("name", sorted(SHORT))
-def test_evaluate_writes_no_file(name, tmp_path):
-    config_class, settings = SHORT[name]
+def test_every_registered_experiment_is_evaluate_then_report():
+    for experiment_id in specs():
+        module = module_of(experiment_id)
+        assert callable(getattr(module, "evaluate", None)), experiment_id
+        assert callable(getattr(module, "report", None)), experiment_id
+
+
+@pytest.mark.parametrize("experiment_id", sorted(specs()))
+def test_evaluate_writes_no_file(experiment_id, tmp_path):
+    overrides = RECORDED[experiment_id]["overrides"]
     child = subprocess.run(
-        [sys.executable, "-c", CHILD, name, config_class, json.dumps(settings)],
-        cwd=tmp_path, capture_output=True, text=True, timeout=600,
+        [sys.executable, "-c", CHILD, experiment_id, json.dumps(overrides)],
+        cwd=tmp_path, capture_output=True, text=True, timeout=900,
     )
     assert child.returncode == 0, child.stderr
     report = json.loads(child.stdout.strip().splitlines()[-1])
@@ -79,21 +91,17 @@ def test_evaluate_writes_no_file(name, tmp_path):
     assert len(report["metrics"]) >= 5
 
 
-@pytest.mark.parametrize(
-    "module", [hexapod_cpg, sns_walk, mb_readout, sns_strain_filter, sns_proprioception,
-               walknet, walknet_compare],
-    ids=lambda m: m.__name__)
-def test_run_is_evaluate_then_report(module, tmp_path):
-    config_class, settings = SHORT[module.__name__.rsplit(".", 1)[-1]]
-    config = getattr(module, config_class)(**settings)
+@pytest.mark.parametrize("experiment_id", ["hexapod-cpg-v1", "sns-walk-v1", "mb-readout-v1",
+                                           "walknet-compare-v1", "climb-learn-v1"])
+def test_run_is_evaluate_then_report(experiment_id, tmp_path):
+    module, config = module_of(experiment_id), short_config(experiment_id)
     evaluated = module.evaluate(config, 3)
     assert list(tmp_path.iterdir()) == []
     reported = module.report(evaluated, tmp_path / "report")
     ran = module.run(config, RunOptions(out_dir=tmp_path / "run", seed=3, progress=False))
-    timing = {"wall_seconds", "real_time_factor", "compile_seconds"}
-    for key in set(evaluated.metrics) - timing:
+    for key in set(evaluated.metrics) - TIMING:
         assert reported[key] == evaluated.metrics[key], key
-    for key in set(ran) - timing:  # what run returns (walknet-compare's leaves the arms out)
+    for key in set(ran) - TIMING:  # what run returns (walknet-compare's leaves the arms out)
         assert ran[key] == reported[key], key
     written = sorted(path.name for path in (tmp_path / "report").iterdir())
     assert written == sorted(path.name for path in (tmp_path / "run").iterdir())

@@ -379,27 +379,55 @@ def learn_memory(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: i
         return train_memory(examples, seed, config.memory_epochs)
 
 
-def run(config: ClimbLearnConfig, options: RunOptions) -> dict[str, Any]:
-    """Run (or resume) ``climb-learn-v1``; learns the best climb into ``memory/``."""
-    from locomotor.experiments.output import finish_run
+@dataclass
+class ClimbLearnResult:
+    """What :func:`evaluate` gives: the campaign's trials and the memory learned from them.
 
-    out_dir = Path(options.out_dir)
-    logged = _check_resume(out_dir, config, options.seed)
-    trial = build_trial(config, config.max_events)
-    out_dir = start_run(out_dir, config, options.seed)
-    say_resume(out_dir / "trials.jsonl", logged, config.trials)
+    Attributes:
+        config: The config.
+        seed: The campaign's seed.
+        trials: Every trial's record, in order (``trials.jsonl``'s lines).
+        best: Index of the best climb, or None without one.
+        memory: The memory trained on the best climb, or None without one.
+        metrics: The campaign's metrics and the memory's.
+        log: The log the trials were written to as they ended, or None (in memory).
+    """
+
+    config: ClimbLearnConfig
+    seed: int
+    trials: list[dict[str, Any]]
+    best: int | None
+    memory: ClimbMemory | None
+    metrics: dict[str, Any]
+    log: Path | None = None
+
+
+def evaluate(config: ClimbLearnConfig, seed: int = 0, bar: ProgressBar | None = None,
+             log: Path | None = None, trial: ClimbTrial | None = None) -> ClimbLearnResult:
+    """Run the campaign and learn its best climb into a memory.
+
+    Args:
+        config: The config.
+        seed: The campaign's seed.
+        bar: Counts the trials, and keeps its lines coming during a long one.
+        log: A campaign log to resume from and append every trial to as it ends; None
+            runs the campaign in memory and writes nothing.
+        trial: The trial runner :func:`build_trial` made for ``config``; built here when
+            None.
+
+    Raises:
+        ConfigError: On a bad config, before any trial runs.
+    """
+    trial = trial if trial is not None else build_trial(config, config.max_events)
+    bar = bar if bar is not None else ProgressBar(config.trials, False, unit="trial")
     started = time.perf_counter()
-    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
-        bar.update(len(logged.records))
-        summary = run_campaign(trial, config.trials, options.seed, out_dir / "trials.jsonl",
-                               config.start_spread, on_trial=lambda: bar.update(1),
-                               on_step=trial_heartbeat(bar))
+    summary = run_campaign(trial, config.trials, seed, log, config.start_spread,
+                           on_trial=lambda: bar.update(1), on_step=trial_heartbeat(bar))
     wall = time.perf_counter() - started
     metrics = campaign_metrics(config, summary.trials, summary.best, summary.ran, wall)
-    memory = learn_memory(config, summary.trials, summary.best, options.seed)
+    memory = learn_memory(config, summary.trials, summary.best, seed)
     metrics["memory"] = None
     if memory is not None:
-        memory.save(out_dir / "memory")
         metrics["memory"] = json_clean({
             "folder": "memory",
             "heights_m": [e.height for e in memory.examples],
@@ -410,6 +438,37 @@ def run(config: ClimbLearnConfig, options: RunOptions) -> dict[str, Any]:
                 zip(CLIMB_PARAMETERS.values(), memory.values(config.step_height).values(),
                     strict=True) for p, v in zip(params, values, strict=True)},
         })
+    return ClimbLearnResult(config, seed, summary.trials, summary.best, memory, metrics, log)
+
+
+def report(result: ClimbLearnResult, out_dir: Path | str) -> dict[str, Any]:
+    """Write the campaign's log (unless it was logged as it ran), memory, plots and metrics."""
+    from locomotor.experiments.output import finish_run
+
+    folder = start_run(out_dir, result.config, result.seed)
+    log = folder / "trials.jsonl"
+    if result.log is None or result.log.resolve() != log.resolve():
+        log.write_text("".join(json.dumps(record) + "\n" for record in result.trials))
+    if result.memory is not None:
+        result.memory.save(folder / "memory")
     with stage("writing the plots"):
-        write_plots(config, summary.trials, summary.best, out_dir, memory)
-    return finish_run(out_dir, metrics, None, [])
+        write_plots(result.config, result.trials, result.best, folder, result.memory)
+    return finish_run(folder, dict(result.metrics), None, [])
+
+
+def run(config: ClimbLearnConfig, options: RunOptions) -> dict[str, Any]:
+    """Run (or resume) ``climb-learn-v1``; learns the best climb into ``memory/``.
+
+    Every trial is logged to ``trials.jsonl`` as it ends, so a killed campaign resumes
+    where it stopped when run again into the same folder.
+    """
+    out_dir = Path(options.out_dir)
+    logged = _check_resume(out_dir, config, options.seed)
+    trial = build_trial(config, config.max_events)  # checked before the folder is made
+    out_dir = start_run(out_dir, config, options.seed)
+    log = out_dir / "trials.jsonl"
+    say_resume(log, logged, config.trials)
+    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
+        bar.update(len(logged.records))
+        result = evaluate(config, options.seed, bar, log, trial)
+    return report(result, out_dir)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -72,10 +73,37 @@ class ClimbStairsConfig(ClimbApproach):
             raise ConfigError(f"memory: {error}") from None
 
 
-def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
-    """Run ``climb-stairs-v1``."""
-    from locomotor.experiments.output import finish_run
+@dataclass
+class ClimbStairsResult:
+    """What :func:`evaluate` gives: the stairs each trial climbed, measured; nothing written.
 
+    Attributes:
+        config: The config.
+        seed: The seed the trials' starts were drawn from.
+        stairs_climbed: Stairs climbed in each trial, in order.
+        traces: Each trial's COM and joint trace (:func:`trace_recorder` rows).
+        metrics: Flights and stairs climbed.
+    """
+
+    config: ClimbStairsConfig
+    seed: int
+    stairs_climbed: list[int]
+    traces: list[np.ndarray]
+    metrics: dict[str, Any]
+
+
+def evaluate(config: ClimbStairsConfig, seed: int = 0, bar: ProgressBar | None = None
+             ) -> ClimbStairsResult:
+    """Run the randomised stair-climbing trials in memory.
+
+    Args:
+        config: The config (its memory is read here).
+        seed: Seed of the trials' start offsets.
+        bar: Counts the trials, and keeps its lines coming during a long one.
+
+    Raises:
+        ConfigError: On a bad config or memory, before any trial runs.
+    """
     if not config.memory:
         raise ConfigError("memory = '': expected the memory folder of a climb-learn-v1 run "
                           "(its memory/ subfolder), e.g. --set memory=runs/learn/memory")
@@ -96,27 +124,26 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
     settings = config.trial_config(walker_config.period_s, 3, False)  # type: ignore[arg-type]
     trial = ClimbTrial(loop, sensors[0], settings)
     proposals = [memory.values(h) for h in config.heights]
-    out_dir = start_run(options.out_dir, config, options.seed)
     started = time.perf_counter()
     stairs_climbed, stopped, traces = [], [], []
-    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
-        for child in np.random.SeedSequence(options.seed).spawn(config.trials):
-            rng = np.random.default_rng(child)
-            offset = float(rng.uniform(-config.start_spread, config.start_spread))
-            rows: list[np.ndarray] = []
-            climbed = 0
-            for k, sensor in enumerate(sensors):
-                trial.sensor = sensor
-                result = trial.run(rng, lambda phase, rfg, k=k: proposals[k][phase], offset,
-                                   trial_heartbeat(bar, trace_recorder(trial, rows, 4 * k)),
-                                   reset=(k == 0))
-                if not result.climbed:
-                    break
-                climbed += 1
-            stopped.append(result.reached)
-            stairs_climbed.append(climbed)
-            traces.append(np.array(rows))
-            bar.update(1)
+    bar = bar if bar is not None else ProgressBar(config.trials, False, unit="trial")
+    for child in np.random.SeedSequence(seed).spawn(config.trials):
+        rng = np.random.default_rng(child)
+        offset = float(rng.uniform(-config.start_spread, config.start_spread))
+        rows: list[np.ndarray] = []
+        climbed = 0
+        for k, sensor in enumerate(sensors):
+            trial.sensor = sensor
+            result = trial.run(rng, lambda phase, rfg, k=k: proposals[k][phase], offset,
+                               trial_heartbeat(bar, trace_recorder(trial, rows, 4 * k)),
+                               reset=(k == 0))
+            if not result.climbed:
+                break
+            climbed += 1
+        stopped.append(result.reached)
+        stairs_climbed.append(climbed)
+        traces.append(np.array(rows))
+        bar.update(1)
     wall = time.perf_counter() - started
     n = len(config.heights)
     metrics = json_clean({
@@ -129,6 +156,17 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
         "climbed_per_stair": [sum(c > k for c in stairs_climbed) for k in range(n)],
         "wall_seconds": wall,
     })
+    return ClimbStairsResult(config, seed, stairs_climbed, traces, metrics)
+
+
+def report(result: ClimbStairsResult, out_dir: Path | str) -> dict[str, Any]:
+    """Write the plots of the first trial up the whole flight (or trial 0) and the metrics."""
+    from locomotor.experiments.output import finish_run
+
+    config, stairs_climbed, traces = result.config, result.stairs_climbed, result.traces
+    folder = start_run(out_dir, config, result.seed)
+    n = len(config.heights)
+    levels = np.cumsum(config.heights)
     shown = next((i for i, c in enumerate(stairs_climbed) if c == n), 0)
     edges = [config.step_distance + k * config.tread for k in range(n)]
     xs, zs = [edges[0] - 3e-3], [0.0]
@@ -139,6 +177,13 @@ def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
     zs.append(float(levels[-1]))
     title = f"trial {shown}: {stairs_climbed[shown]} of {n} stairs"
     with stage("writing the plots"):
-        plot_trajectories(traces[shown], xs, zs, title, out_dir / "trajectories.png")
-        plot_joint_traces(traces[shown], title, out_dir / "joint_traces.png")
-    return finish_run(out_dir, metrics, None, [])
+        plot_trajectories(traces[shown], xs, zs, title, folder / "trajectories.png")
+        plot_joint_traces(traces[shown], title, folder / "joint_traces.png")
+    return finish_run(folder, dict(result.metrics), None, [])
+
+
+def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:
+    """Run ``climb-stairs-v1``: :func:`evaluate` with the trials counted, then :func:`report`."""
+    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
+        result = evaluate(config, options.seed, bar)
+    return report(result, options.out_dir)

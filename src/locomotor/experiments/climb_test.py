@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -65,14 +66,41 @@ class ClimbTestConfig(ClimbSetup):
         return None if self.memory == "none" else load_memory(self.memory)
 
 
-def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:
-    """Run ``climb-test-v1``."""
-    from locomotor.experiments.output import finish_run
+@dataclass
+class ClimbTestResult:
+    """What :func:`evaluate` gives: every trial's record and trace, measured; nothing written.
 
+    Attributes:
+        config: The config.
+        seed: The seed the trials' starts were drawn from.
+        records: One record per trial (``trials.jsonl``'s lines).
+        traces: Each trial's COM and joint trace (:func:`trace_recorder` rows).
+        metrics: The success rate and what the trials reached.
+    """
+
+    config: ClimbTestConfig
+    seed: int
+    records: list[dict[str, Any]]
+    traces: list[np.ndarray]
+    metrics: dict[str, Any]
+
+
+def evaluate(config: ClimbTestConfig, seed: int = 0, bar: ProgressBar | None = None
+             ) -> ClimbTestResult:
+    """Run the randomised climbing trials in memory.
+
+    Args:
+        config: The config (its memory is read here).
+        seed: Seed of the trials' start offsets and search draws.
+        bar: Counts the trials, and keeps its lines coming during a long one.
+
+    Raises:
+        ConfigError: On a bad config or memory, before any trial runs.
+    """
     memory = config.load()
     proposals = memory.values(config.step_height) if memory is not None else None
     trial = build_trial(config, max_events=3, retest=False)
-    out_dir = start_run(options.out_dir, config, options.seed)
+    bar = bar if bar is not None else ProgressBar(config.trials, False, unit="trial")
 
     def choose(phase: ClimbPhase, rfg: Any) -> np.ndarray:
         # The memory's values; without one, the walking values (no change at all).
@@ -80,19 +108,15 @@ def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:
 
     records, traces = [], []
     started = time.perf_counter()
-    children = np.random.SeedSequence(options.seed).spawn(config.trials)
-    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
-        for index, child in enumerate(children):
-            rng = np.random.default_rng(child)
-            offset = float(rng.uniform(-config.start_spread, config.start_spread))
-            rows: list[np.ndarray] = []
-            result = trial.run(rng, choose, offset,
-                               trial_heartbeat(bar, trace_recorder(trial, rows)))
-            records.append(trial_record(index, offset, result))
-            traces.append(np.array(rows))
-            bar.update(1)
+    for index, child in enumerate(np.random.SeedSequence(seed).spawn(config.trials)):
+        rng = np.random.default_rng(child)
+        offset = float(rng.uniform(-config.start_spread, config.start_spread))
+        rows: list[np.ndarray] = []
+        result = trial.run(rng, choose, offset, trial_heartbeat(bar, trace_recorder(trial, rows)))
+        records.append(trial_record(index, offset, result))
+        traces.append(np.array(rows))
+        bar.update(1)
     wall = time.perf_counter() - started
-    (out_dir / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
     climbs = sum(r["climbed"] for r in records)
     metrics = json_clean({
         "memory": config.memory,
@@ -107,11 +131,28 @@ def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:
         "wall_seconds": wall,
         "sim_seconds_total": sum(r["sim_seconds"] for r in records),
     })
+    return ClimbTestResult(config, seed, records, traces, metrics)
+
+
+def report(result: ClimbTestResult, out_dir: Path | str) -> dict[str, Any]:
+    """Write the trials' log, the plots of the first climb (or trial 0) and the metrics."""
+    from locomotor.experiments.output import finish_run
+
+    config, records, traces = result.config, result.records, result.traces
+    folder = start_run(out_dir, config, result.seed)
+    (folder / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
     shown = next((i for i, r in enumerate(records) if r["climbed"]), 0)
     edge, height = config.step_distance, config.step_height
     title = f"trial {shown}: {'climbed' if records[shown]['climbed'] else 'did not climb'}"
     with stage("writing the plots"):
         plot_trajectories(traces[shown], [edge - 3e-3, edge, edge, edge + 5e-3],
-                          [0.0, 0.0, height, height], title, out_dir / "trajectories.png")
-        plot_joint_traces(traces[shown], title, out_dir / "joint_traces.png")
-    return finish_run(out_dir, metrics, None, [])
+                          [0.0, 0.0, height, height], title, folder / "trajectories.png")
+        plot_joint_traces(traces[shown], title, folder / "joint_traces.png")
+    return finish_run(folder, dict(result.metrics), None, [])
+
+
+def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:
+    """Run ``climb-test-v1``: :func:`evaluate` with the trials counted, then :func:`report`."""
+    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
+        result = evaluate(config, options.seed, bar)
+    return report(result, options.out_dir)

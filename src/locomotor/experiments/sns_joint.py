@@ -65,7 +65,6 @@ voltages, commanded angle, servo goal, engagement, joint angle and velocity of e
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -86,7 +85,7 @@ from locomotor.bodies.single_joint import (
 from locomotor.experiments.checks import count, finite, positive
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.output import start_run
-from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.shape import run_of, write_metrics
 from locomotor.neural.decoders import (
     ServoDecoderParams,
     SpeedEncoding,
@@ -589,10 +588,12 @@ class SnsJointResult:
     Attributes:
         metrics: JSON-ready metrics (``metrics.json``).
         traces: The trace of each protocol.
+        prepared: The run it came from (its config and seed).
     """
 
     metrics: dict[str, Any]
     traces: dict[str, JointTrace]
+    prepared: PreparedRun
 
 
 def compute(prepared: PreparedRun) -> SnsJointResult:
@@ -659,7 +660,7 @@ def compute(prepared: PreparedRun) -> SnsJointResult:
         "physics_dt_s": config.physics_dt_s,
         "wall_seconds": time.perf_counter() - start,
     }
-    return SnsJointResult(metrics=json_clean(metrics), traces=traces)
+    return SnsJointResult(metrics=json_clean(metrics), traces=traces, prepared=prepared)
 
 
 def _tibia_inertia(prepared: PreparedRun) -> float:
@@ -740,22 +741,18 @@ def write_plots(result: SnsJointResult, out_dir: Path) -> list[str]:
     return names
 
 
-def run(config: SnsJointConfig, options: RunOptions) -> dict[str, Any]:
-    """Run ``sns-joint-response-v1`` and write its outputs to ``options.out_dir``.
-
-    Args:
-        config: The config.
-        options: Output folder and seed (recorded only; video and progress do not apply).
-
-    Returns:
-        The metrics (also written to ``metrics.json``).
+def evaluate(config: SnsJointConfig, seed: int = 0) -> SnsJointResult:
+    """Drive the joint through the three protocols in memory and measure its responses.
 
     Raises:
-        ConfigError: On a bad config or seed, before anything is written.
+        ConfigError: On a bad config or seed, before anything runs.
     """
-    prepared = prepare(config, options.seed)  # every check happens here
-    result = compute(prepared)
-    out_dir = start_run(options.out_dir, config, options.seed)
+    return compute(prepare(config, seed))
+
+
+def report(result: SnsJointResult, out_dir: Path | str) -> dict[str, Any]:
+    """Write config.json, traces.npz, the plots and metrics.json into ``out_dir``."""
+    folder = start_run(out_dir, result.prepared.config, result.prepared.seed)
     arrays: dict[str, np.ndarray] = {}
     for protocol, trace in result.traces.items():
         arrays[f"{protocol}_time_s"] = trace.time_s
@@ -766,8 +763,9 @@ def run(config: SnsJointConfig, options: RunOptions) -> dict[str, Any]:
         arrays[f"{protocol}_angle_rad"] = trace.angle_rad
         arrays[f"{protocol}_velocity_rad_s"] = trace.velocity_rad_s
         arrays[f"{protocol}_windows"] = np.array(trace.windows, dtype=np.int64)
-    np.savez_compressed(out_dir / "traces.npz", **arrays)
-    write_plots(result, out_dir)
-    metrics = result.metrics
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    return metrics
+    np.savez_compressed(folder / "traces.npz", **arrays)
+    write_plots(result, folder)
+    return write_metrics(folder, result.metrics)
+
+
+run = run_of(evaluate, report)

@@ -16,6 +16,7 @@ memory only when it beats the best so far.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -136,7 +137,7 @@ def best_climb(trials: list[dict[str, Any]]) -> int | None:
     return best
 
 
-def run_campaign(trial: ClimbTrial, n_trials: int, seed: int, log_path: Path,
+def run_campaign(trial: ClimbTrial, n_trials: int, seed: int, log_path: Path | None,
                  start_spread: float, on_trial: Callable[[], None] | None = None,
                  on_step: OnStep | None = None) -> CampaignSummary:
     """Run (or finish) a campaign of ``n_trials`` trials, logging each to ``log_path``.
@@ -145,7 +146,8 @@ def run_campaign(trial: ClimbTrial, n_trials: int, seed: int, log_path: Path,
         trial: The trial runner (body, step, sensor, settings).
         n_trials: Trials in the campaign (>= 1).
         seed: The campaign's seed.
-        log_path: The log; trials already in it are not run again.
+        log_path: The log; trials already in it are not run again. None runs the whole
+            campaign in memory (nothing is written, nothing resumes).
         start_spread: Half-width of the start positions' range, m (>= 0).
         on_trial: Called after each trial this call runs is logged (e.g. progress).
         on_step: Passed on to :meth:`ClimbTrial.run`: called after every control step.
@@ -161,22 +163,24 @@ def run_campaign(trial: ClimbTrial, n_trials: int, seed: int, log_path: Path,
         raise ValueError(f"n_trials = {n_trials!r}: expected an integer >= 1")
     if not (math.isfinite(start_spread) and start_spread >= 0):
         raise ValueError(f"start_spread = {start_spread!r}: expected a distance >= 0 m")
-    trials = read_log(log_path)
+    trials = read_log(log_path) if log_path is not None else []
     if len(trials) > n_trials:
         raise ValueError(f"{log_path}: holds {len(trials)} trials, more than n_trials = "
                          f"{n_trials}")
-    _drop_partial_line(log_path, len(trials))
+    if log_path is not None:
+        _drop_partial_line(log_path, len(trials))
     children = np.random.SeedSequence(seed).spawn(n_trials)
     ran = 0
-    with log_path.open("a") as log:
+    with log_path.open("a") if log_path is not None else contextlib.nullcontext() as log:
         for index in range(len(trials), n_trials):
             rng = np.random.default_rng(children[index])
             offset = float(rng.uniform(-start_spread, start_spread))
             result = trial.run(rng, start_offset=offset, on_step=on_step)
             record = trial_record(index, offset, result)
-            log.write(json.dumps(record) + "\n")
-            log.flush()
-            os.fsync(log.fileno())
+            if log is not None:  # each trial on disk as it ends: a kill loses none
+                log.write(json.dumps(record) + "\n")
+                log.flush()
+                os.fsync(log.fileno())
             trials.append(record)
             ran += 1
             if on_trial is not None:
