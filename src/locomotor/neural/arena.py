@@ -30,7 +30,9 @@ cell oscillates with period ``period_s`` seconds and ``dt`` is in seconds.
 Data layout: parameters are frozen dataclasses, the state is a plain float64 array of shape
 ``(n_cells, 2)`` or ``(batch, n_cells, 2)`` for independent copies of the same network, and
 stepping is a pure function (:func:`step`) with an in-place variant (:func:`step_inplace`) for
-the closed-loop hot path. The kernels are compiled with numba.
+the closed-loop hot path. The kernels are compiled with numba; they step through the shared
+:func:`~locomotor.neural.integrators.integrate_copy` (RK4's slopes summed
+:attr:`~locomotor.neural.integrators.StageSum.PAIRED`).
 """
 
 from __future__ import annotations
@@ -43,16 +45,21 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
-from locomotor.neural.integrators import Integrator
+from locomotor.neural.integrators import (
+    RK4_CODE,
+    Integrator,
+    StageSum,
+    integrate_copy,
+    integrator_code,
+    raise_non_finite,
+)
 from locomotor.neural.validation import (
-    IntegrationDiverged,
     coerce_fields,
     count,
     finite_float,
     generator,
     int64_array,
     item_floats,
-    one_of,
     optional_count,
     positive_float,
     read_only,
@@ -75,11 +82,8 @@ __all__ = [
     "step_inplace",
 ]
 
-# Integer codes the kernels switch on. StrEnum members hash and compare like their string
-# values, so one dict lookup accepts both ``Integrator.RK4`` and ``"rk4"`` at ~50 ns.
-_EULER = 0
-_RK4 = 1
-_INTEGRATOR_CODE: dict[str, int] = {Integrator.EULER: _EULER, Integrator.RK4: _RK4}
+# RK4's slope sum in the order this model has always used (its results, bit for bit).
+_STAGE_SUM = int(StageSum.PAIRED)
 # A dtype instance: comparing an array's dtype to it is twice as fast as to ``np.float64``.
 _FLOAT64 = np.dtype(np.float64)
 
@@ -102,8 +106,16 @@ _CYCLE_RTOL = 1e-9
 
 
 @numba.njit(cache=True)
-def _rhs(x, coefficients, edges, edge_table, out):  # pragma: no cover - compiled
-    """Right-hand side of one network copy: ``out = time_scale * dx/dt`` for ``x`` (n, 2)."""
+def _rhs(state, args, out):  # pragma: no cover - compiled
+    """Right-hand side of one network copy: ``out = time_scale * dx/dt``.
+
+    The integrators' signature: ``state`` and ``out`` are 1-tuples of flat (2 n,) views of
+    the (n, 2) state (cell ``c`` at ``2 c`` and ``2 c + 1``); ``args`` is the network's
+    ``(coefficients, edges, edge_table)``.
+    """
+    x = state[0]
+    dx = out[0]
+    coefficients, edges, edge_table = args
     a11 = coefficients[0]
     s1 = coefficients[1]
     s2 = coefficients[2]
@@ -111,99 +123,50 @@ def _rhs(x, coefficients, edges, edge_table, out):  # pragma: no cover - compile
     i1 = coefficients[4]
     i2 = coefficients[5]
     time_scale = coefficients[6]
-    n_cells = x.shape[0]
-    for c in range(n_cells):
-        y1 = math.tanh(x[c, 0])
-        y2 = math.tanh(x[c, 1])
-        out[c, 0] = -x[c, 0] + a11 * y1 - s1 * y2 + i1
-        out[c, 1] = -x[c, 1] + s2 * y1 + a22 * y2 + i2
+    for c in range(0, x.size, 2):
+        y1 = math.tanh(x[c])
+        y2 = math.tanh(x[c + 1])
+        dx[c] = -x[c] + a11 * y1 - s1 * y2 + i1
+        dx[c + 1] = -x[c + 1] + s2 * y1 + a22 * y2 + i2
     # Driven edges only ever write to their driven cell, so the oscillator cells see exactly
     # the same sequence of floating-point operations with or without a motor layer attached.
     for e in range(edges.shape[0]):
-        i = edges[e, 0]
-        j = edges[e, 1]
+        i = 2 * edges[e, 0]
+        j = 2 * edges[e, 1]
         cos_t = edge_table[e, 0]
         sin_t = edge_table[e, 1]
         k = edge_table[e, 2]
-        out[i, 0] += k * (cos_t * x[j, 0] - sin_t * x[j, 1] - x[i, 0])
-        out[i, 1] += k * (sin_t * x[j, 0] + cos_t * x[j, 1] - x[i, 1])
+        dx[i] += k * (cos_t * x[j] - sin_t * x[j + 1] - x[i])
+        dx[i + 1] += k * (sin_t * x[j] + cos_t * x[j + 1] - x[i + 1])
         if edge_table[e, 3] != 0.0:
-            out[j, 0] += k * (cos_t * x[i, 0] + sin_t * x[i, 1] - x[j, 0])
-            out[j, 1] += k * (-sin_t * x[i, 0] + cos_t * x[i, 1] - x[j, 1])
-    for c in range(n_cells):
-        out[c, 0] *= time_scale
-        out[c, 1] *= time_scale
+            dx[j] += k * (cos_t * x[i] + sin_t * x[i + 1] - x[j])
+            dx[j + 1] += k * (-sin_t * x[i] + cos_t * x[i + 1] - x[j + 1])
+    for c in range(x.size):
+        dx[c] *= time_scale
 
 
 @numba.njit(cache=True, inline="always")
-def _euler_stage(x, h, k, out):  # pragma: no cover - compiled
-    """``out = x + h * k`` for (n, 2) arrays; ``out`` may be ``x`` (element by element)."""
-    for c in range(x.shape[0]):
-        out[c, 0] = x[c, 0] + h * k[c, 0]
-        out[c, 1] = x[c, 1] + h * k[c, 1]
+def _work(size):  # pragma: no cover - compiled
+    """RK4's scratch ``(slope, point, acc, pair)`` for one copy, 1-tuples of (size,)."""
+    return ((np.empty(size),), (np.empty(size),), (np.empty(size),), (np.empty(size),))
 
 
 @numba.njit(cache=True)
-def _step_one(x, out, dt, method, coefficients, edges, edge_table, k1, k2, k3, k4, tmp):
-    """One step of one copy; ``out`` may be ``x`` (it is written only after all stages)."""
-    n_cells = x.shape[0]
-    _rhs(x, coefficients, edges, edge_table, k1)
-    if method == 0:
-        _euler_stage(x, dt, k1, out)
-        return
-    half_dt = 0.5 * dt
-    _euler_stage(x, half_dt, k1, tmp)
-    _rhs(tmp, coefficients, edges, edge_table, k2)
-    _euler_stage(x, half_dt, k2, tmp)
-    _rhs(tmp, coefficients, edges, edge_table, k3)
-    _euler_stage(x, dt, k3, tmp)
-    _rhs(tmp, coefficients, edges, edge_table, k4)
-    sixth_dt = dt / 6.0
-    for c in range(n_cells):
-        out[c, 0] = x[c, 0] + sixth_dt * (k1[c, 0] + 2.0 * (k2[c, 0] + k3[c, 0]) + k4[c, 0])
-        out[c, 1] = x[c, 1] + sixth_dt * (k1[c, 1] + 2.0 * (k2[c, 1] + k3[c, 1]) + k4[c, 1])
-
-
-@numba.njit(cache=True)
-def _all_finite(x):
-    """True when every entry of the (n, 2) array ``x`` is finite."""
-    for c in range(x.shape[0]):
-        if not (math.isfinite(x[c, 0]) and math.isfinite(x[c, 1])):
-            return False
-    return True
-
-
-@numba.njit(cache=True, inline="always")
-def _stage_buffers(n_cells):  # pragma: no cover - compiled
-    """Scratch arrays ``(k1, k2, k3, k4, tmp)`` of :func:`_step_one`, each (n_cells, 2)."""
-    return (
-        np.empty((n_cells, 2)),
-        np.empty((n_cells, 2)),
-        np.empty((n_cells, 2)),
-        np.empty((n_cells, 2)),
-        np.empty((n_cells, 2)),
-    )
-
-
-@numba.njit(cache=True)
-def _advance_kernel(x, out, dt, n_steps, method, coefficients, edges, edge_table):
-    """Advance every copy of ``x`` (B, n, 2) by ``n_steps`` into ``out`` (may alias ``x``).
+def _advance_kernel(x, dt, n_steps, method, coefficients, edges, edge_table):
+    """Advance every copy of ``x`` (B, n, 2) by ``n_steps`` in place.
 
     Returns -1 on success, else the number of steps after which a copy was non-finite.
     """
-    k1, k2, k3, k4, tmp = _stage_buffers(x.shape[1])
-    for b in range(x.shape[0]):
-        src = x[b]
-        dst = out[b]
-        if not _all_finite(src):
-            return 0
-        if n_steps == 0:
-            dst[:, :] = src
-        for s in range(n_steps):
-            _step_one(src, dst, dt, method, coefficients, edges, edge_table, k1, k2, k3, k4, tmp)
-            if not _all_finite(dst):
-                return s + 1
-            src = dst
+    args = (coefficients, edges, edge_table)
+    flat = x.reshape((x.shape[0], 2 * x.shape[1]))
+    work = _work(flat.shape[1])
+    unrecorded = (np.empty((0, flat.shape[1])),)
+    for b in range(flat.shape[0]):
+        status = integrate_copy(
+            _rhs, method, _STAGE_SUM, (flat[b],), args, dt, n_steps, n_steps + 1, unrecorded, work
+        )
+        if status >= 0:
+            return status
     return -1
 
 
@@ -216,23 +179,20 @@ def _record_kernel(
     ``trajectory`` has shape (n_steps // record_every + 1, B, n, 2); row 0 is the initial state.
     Returns -1 on success, else the number of steps after which a copy was non-finite.
     """
-    k1, k2, k3, k4, tmp = _stage_buffers(x.shape[1])
-    current = np.empty_like(tmp)
-    for b in range(x.shape[0]):
-        current[:, :] = x[b]
-        if not _all_finite(current):
-            return 0
-        trajectory[0, b] = current
-        row = 1
-        for s in range(n_steps):
-            _step_one(
-                current, current, dt, method, coefficients, edges, edge_table, k1, k2, k3, k4, tmp
-            )
-            if not _all_finite(current):
-                return s + 1
-            if (s + 1) % record_every == 0:
-                trajectory[row, b] = current
-                row += 1
+    args = (coefficients, edges, edge_table)
+    size = 2 * x.shape[1]
+    flat = x.reshape((x.shape[0], size))
+    flat_trajectory = trajectory.reshape((trajectory.shape[0], x.shape[0], size))
+    work = _work(size)
+    current = np.empty(size)
+    for b in range(flat.shape[0]):
+        current[:] = flat[b]
+        rows = (flat_trajectory[:, b],)
+        status = integrate_copy(
+            _rhs, method, _STAGE_SUM, (current,), args, dt, n_steps, record_every, rows, work
+        )
+        if status >= 0:
+            return status
     return -1
 
 
@@ -334,7 +294,7 @@ def limit_cycle(cell: ArenaCellParams = ArenaCellParams()) -> LimitCycle:  # noq
             _CYCLE_DT,
             _CYCLE_CHUNK_STEPS,
             1,
-            _RK4,
+            RK4_CODE,
             coefficients,
             edges,
             edge_table,
@@ -586,15 +546,6 @@ def _as_batch(params: ArenaNetworkParams, state: np.ndarray, name: str = "state"
     )
 
 
-def _raise_non_finite(status: int, name: str = "state") -> None:
-    if status == 0:
-        raise ValueError(f"{name}: expected finite values, got NaN or inf")
-    raise IntegrationDiverged(
-        f"{name}: expected the integration to stay finite, got NaN or inf after "
-        f"{status} step(s) (dt too large?)"
-    )
-
-
 def step_inplace(
     params: ArenaNetworkParams,
     state: np.ndarray,
@@ -613,13 +564,13 @@ def step_inplace(
         ValueError: On a bad ``dt``, ``integrator``, state shape, dtype or layout, or if the
             state is (or becomes) non-finite.
     """
-    method = one_of("integrator", _INTEGRATOR_CODE, integrator)
+    method = integrator_code("integrator", integrator)
     dt = positive_float("dt", dt)
     batch = _as_batch(params, writable_array("state", state, _FLOAT64))
     coefficients, edges, edge_table = params._kernel_args  # a *-call would cost ~40 ns more
-    status = _advance_kernel(batch, batch, dt, 1, method, coefficients, edges, edge_table)
+    status = _advance_kernel(batch, dt, 1, method, coefficients, edges, edge_table)
     if status >= 0:
-        _raise_non_finite(status)
+        raise_non_finite(status)
 
 
 def advance(
@@ -644,22 +595,15 @@ def advance(
     Raises:
         ValueError: On bad arguments or a non-finite state.
     """
-    method = one_of("integrator", _INTEGRATOR_CODE, integrator)
+    method = integrator_code("integrator", integrator)
     dt = positive_float("dt", dt)
     n_steps = count("n_steps", n_steps, minimum=0)
-    current = np.asarray(state, dtype=np.float64)
-    batch = _as_batch(params, current)
-    new_state = np.empty(current.shape)
+    new_state = np.array(state, dtype=np.float64, order="C")  # a private copy, advanced in place
     status = _advance_kernel(
-        np.ascontiguousarray(batch),
-        new_state.reshape(batch.shape),
-        dt,
-        n_steps,
-        method,
-        *params._kernel_args,
+        _as_batch(params, new_state), dt, n_steps, method, *params._kernel_args
     )
     if status >= 0:
-        _raise_non_finite(status)
+        raise_non_finite(status)
     return new_state
 
 
@@ -701,7 +645,7 @@ def simulate(
     Raises:
         ValueError: On bad arguments or a non-finite state.
     """
-    method = one_of("integrator", _INTEGRATOR_CODE, integrator)
+    method = integrator_code("integrator", integrator)
     dt = positive_float("dt", dt)
     n_steps = count("n_steps", n_steps, minimum=0)
     record_every = count("record_every", record_every)
@@ -719,7 +663,7 @@ def simulate(
         *params._kernel_args,
     )
     if status >= 0:
-        _raise_non_finite(status)
+        raise_non_finite(status)
     return trajectory
 
 

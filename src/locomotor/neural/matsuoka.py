@@ -40,10 +40,12 @@ tonic drive (and inputs) by ``k > 0`` scales the limit cycle by ``k`` and leaves
 unchanged.
 
 Integration: explicit Euler or classical RK4 (:class:`~locomotor.neural.integrators.Integrator`)
-with the inputs held over the step. The rate ``y = max(x, 0)`` has a kink at ``x = 0``: between
-zero crossings the model is linear and RK4 is fourth order, but a step in which some ``x``
-crosses 0 has an O(dt**2) local error, so over whole cycles the observed order is lower (still
-about 2e-5 absolute after 5 s at ``dt = 1 ms`` with the default parameters).
+with the inputs held over the step, through the shared
+:func:`~locomotor.neural.integrators.integrate_copy` (RK4's slopes summed
+:attr:`~locomotor.neural.integrators.StageSum.PAIRED`). The rate ``y = max(x, 0)`` has a kink
+at ``x = 0``: between zero crossings the model is linear and RK4 is fourth order, but a step in
+which some ``x`` crosses 0 has an O(dt**2) local error, so over whole cycles the observed order
+is lower (still about 2e-5 absolute after 5 s at ``dt = 1 ms`` with the default parameters).
 
 Data layout: parameters are a frozen dataclass of read-only arrays; the state is a float64 array
 of shape ``(n_units, 2)`` (columns ``x``, ``v``) or ``(B, n_units, 2)`` for independent copies;
@@ -59,22 +61,25 @@ References:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numba
 import numpy as np
 import numpy.typing as npt
 
-from locomotor.neural.integrators import Integrator
+from locomotor.neural.integrators import (
+    Integrator,
+    StageSum,
+    integrate_copy,
+    integrator_code,
+    raise_non_finite,
+)
 from locomotor.neural.validation import (
-    IntegrationDiverged,
     count,
     finite_float,
     float_array,
     generator,
     item_floats,
-    one_of,
     optional_count,
     positive_float,
     read_only,
@@ -103,9 +108,8 @@ X = 0
 V = 1
 """Column of the adaptation ``v`` in a state array."""
 
-_EULER = 0
-_RK4 = 1
-_INTEGRATOR_CODE: dict[str, int] = {Integrator.EULER: _EULER, Integrator.RK4: _RK4}
+# RK4's slope sum in the order this model has always used (its results, bit for bit).
+_STAGE_SUM = int(StageSum.PAIRED)
 
 
 # --------------------------------------------------------------------------------------------
@@ -114,52 +118,26 @@ _INTEGRATOR_CODE: dict[str, int] = {Integrator.EULER: _EULER, Integrator.RK4: _R
 
 
 @numba.njit(cache=True)
-def _rhs(s, drive, kx, kv, b, w, y, out):  # pragma: no cover - compiled
-    """``out = d(x, v)/dt`` for one copy ``s`` (n, 2); ``drive = u + M s`` (n,); ``y`` scratch."""
-    n = s.shape[0]
+def _rhs(state, args, out):  # pragma: no cover - compiled
+    """``d(x, v)/dt`` of one copy in the integrators' signature.
+
+    ``state`` and ``out`` are 1-tuples of flat (2 n,) views of the (n, 2) state (unit ``i``'s
+    ``x`` at ``2 i + X``, its ``v`` at ``2 i + V``); ``args`` is ``(drive, kx, kv, b, w, y)``
+    with ``drive = u + M s`` (n,) and ``y`` an (n,) scratch row.
+    """
+    s = state[0]
+    ds = out[0]
+    drive, kx, kv, b, w, y = args
+    n = y.shape[0]
     for j in range(n):
-        y[j] = s[j, 0] if s[j, 0] > 0.0 else 0.0
+        y[j] = s[2 * j + X] if s[2 * j + X] > 0.0 else 0.0
     for i in range(n):
         inhibition = 0.0
         for j in range(n):
             inhibition += w[i, j] * y[j]
-        out[i, 0] = kx[i] * (drive[i] - s[i, 0] - inhibition - b[i] * s[i, 1])
-        out[i, 1] = kv[i] * (y[i] - s[i, 1])
-
-
-@numba.njit(cache=True)
-def _stage(s, h, k, out):  # pragma: no cover - compiled
-    for i in range(s.shape[0]):
-        out[i, 0] = s[i, 0] + h * k[i, 0]
-        out[i, 1] = s[i, 1] + h * k[i, 1]
-
-
-@numba.njit(cache=True)
-def _step_one(s, out, drive, dt, method, kx, kv, b, w, k1, k2, k3, k4, tmp, y):
-    """One step of one copy; ``out`` may be ``s`` (written after all stages)."""
-    _rhs(s, drive, kx, kv, b, w, y, k1)
-    if method == 0:
-        _stage(s, dt, k1, out)
-        return
-    half = 0.5 * dt
-    _stage(s, half, k1, tmp)
-    _rhs(tmp, drive, kx, kv, b, w, y, k2)
-    _stage(s, half, k2, tmp)
-    _rhs(tmp, drive, kx, kv, b, w, y, k3)
-    _stage(s, dt, k3, tmp)
-    _rhs(tmp, drive, kx, kv, b, w, y, k4)
-    sixth = dt / 6.0
-    for i in range(s.shape[0]):
-        out[i, 0] = s[i, 0] + sixth * (k1[i, 0] + 2.0 * (k2[i, 0] + k3[i, 0]) + k4[i, 0])
-        out[i, 1] = s[i, 1] + sixth * (k1[i, 1] + 2.0 * (k2[i, 1] + k3[i, 1]) + k4[i, 1])
-
-
-@numba.njit(cache=True)
-def _finite(s):  # pragma: no cover - compiled
-    for i in range(s.shape[0]):
-        if not (math.isfinite(s[i, 0]) and math.isfinite(s[i, 1])):
-            return False
-    return True
+        xi, vi = s[2 * i + X], s[2 * i + V]
+        ds[2 * i + X] = kx[i] * (drive[i] - xi - inhibition - b[i] * vi)
+        ds[2 * i + V] = kv[i] * (y[i] - vi)
 
 
 @numba.njit(cache=True)
@@ -174,27 +152,21 @@ def _record_kernel(
     Returns -1 on success, else the number of steps after which a copy was non-finite.
     """
     n = state.shape[1]
-    k1 = np.empty((n, 2))
-    k2 = np.empty((n, 2))
-    k3 = np.empty((n, 2))
-    k4 = np.empty((n, 2))
-    tmp = np.empty((n, 2))
+    flat = state.reshape((state.shape[0], 2 * n))
+    flat_trajectory = trajectory.reshape((trajectory.shape[0], state.shape[0], 2 * n))
+    work = ((np.empty(2 * n),), (np.empty(2 * n),), (np.empty(2 * n),), (np.empty(2 * n),))
     y = np.empty(n)
-    current = np.empty((n, 2))
-    for c in range(state.shape[0]):
-        current[:, :] = state[c]
-        if not _finite(current):
-            return 0
-        trajectory[0, c] = current
-        row = 1
-        for k in range(n_steps):
-            _step_one(current, current, drive[c], dt, method, kx, kv, b, w, k1, k2, k3, k4, tmp, y)
-            if not _finite(current):
-                return k + 1
-            if (k + 1) % record_every == 0:
-                trajectory[row, c] = current
-                row += 1
-        state[c] = current
+    current = np.empty(2 * n)
+    for c in range(flat.shape[0]):
+        current[:] = flat[c]
+        args = (drive[c], kx, kv, b, w, y)
+        rows = (flat_trajectory[:, c],)
+        status = integrate_copy(
+            _rhs, method, _STAGE_SUM, (current,), args, dt, n_steps, record_every, rows, work
+        )
+        if status >= 0:
+            return status
+        flat[c] = current
     return -1
 
 
@@ -570,15 +542,6 @@ def _drive(params: MatsuokaParams, inputs: npt.ArrayLike | None, n_batch: int) -
     return np.ascontiguousarray(params.tonic + s @ params.input_weights.T)
 
 
-def _raise_non_finite(status: int) -> None:
-    if status == 0:
-        raise ValueError("state: expected finite values, got NaN or inf")
-    raise IntegrationDiverged(
-        f"state: expected the integration to stay finite, got NaN or inf after {status} "
-        "step(s) (dt too large?)"
-    )
-
-
 def _run(
     params: MatsuokaParams,
     batch: np.ndarray,
@@ -589,14 +552,14 @@ def _run(
     record_every: int,
     integrator: Integrator | str,
 ) -> None:
-    method = one_of("integrator", _INTEGRATOR_CODE, integrator)
+    method = integrator_code("integrator", integrator)
     dt = positive_float("dt", dt, unit="s")
     drive = _drive(params, inputs, batch.shape[0])
     status = _record_kernel(
         batch, trajectory, drive, dt, n_steps, record_every, method, *params._kernel_args
     )
     if status >= 0:
-        _raise_non_finite(status)
+        raise_non_finite(status)
 
 
 def step_inplace(

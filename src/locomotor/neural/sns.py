@@ -33,9 +33,12 @@ Integration strategies (:class:`~locomotor.neural.integrators.Integrator`):
   Euler step with ``h_inf`` and ``tau_h`` at ``U(t_n)``; (3) ``U`` takes a forward Euler step
   whose NaP current uses ``m_inf(U(t_n))`` and the **already updated** ``h(t_n+1)`` (this is
   what ``SNS_Numpy.forward`` does: it assigns ``b_gate`` before computing ``i_ion``). This is
-  first order, like plain forward Euler.
+  first order, like plain forward Euler; it *is* the shared forward Euler step
+  (:func:`~locomotor.neural.integrators.euler_step`) over slopes whose dU/dt is taken at that
+  updated ``h``.
 * ``RK4``: classical fourth-order Runge-Kutta on the joint ``(U, h)`` system, with the applied
-  current held constant over the step.
+  current held constant over the step (:func:`~locomotor.neural.integrators.rk4_step`, its
+  slopes summed as a running sum, :attr:`~locomotor.neural.integrators.StageSum.RUNNING`).
 
 Two documented deviations from SNS-Toolbox 1.5.2's numpy backend, which the comparison tests
 account for:
@@ -77,7 +80,14 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
-from locomotor.neural.integrators import Integrator
+from locomotor.neural.integrators import (
+    EULER_CODE,
+    Integrator,
+    StageSum,
+    euler_step,
+    integrator_code,
+    rk4_step,
+)
 from locomotor.neural.populations import (
     PopulationParams,
     neurons_only_network,
@@ -91,7 +101,6 @@ from locomotor.neural.validation import (
     currents_3d,
     first_non_finite,
     item_floats,
-    one_of,
     optional_count,
     positive_float,
     raise_non_finite,
@@ -120,9 +129,8 @@ __all__ = [
 DEFAULT_R_MV = 20.0
 """Operating range ``R`` of neural activity (mV): the default ``e_hi - e_lo`` of a synapse."""
 
-_EULER = 0
-_RK4 = 1
-_METHOD_CODE: dict[str, int] = {Integrator.EULER: _EULER, Integrator.RK4: _RK4}
+# RK4's slope sum in the order this model has always used (its results, bit for bit).
+_STAGE_SUM = int(StageSum.RUNNING)
 
 # Columns of the per-neuron parameter table handed to the kernels.
 (
@@ -158,7 +166,7 @@ _POSITIVE_FIELDS = ("c_mem", "g_mem", "k_m", "k_h", "tau_h_max")
 # Columns of the per-synapse table (postsynaptic CSR order).
 _SYN_G, _SYN_DE = range(2)
 
-# Scratch rows per copy: RK4 needs slope, stage point and accumulator for u and h.
+# Scratch rows per copy: RK4 needs slope, stage point and running sum for u and h.
 _N_WORK = 6
 
 _FLOAT64 = np.dtype(np.float64)
@@ -669,8 +677,14 @@ def _dh_dt(i, ui, hi, table):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _derivatives(u, h, current, du, dh, net):  # pragma: no cover - compiled
-    """dU/dt and dh/dt of one copy at (``u``, ``h``) into ``du`` and ``dh``."""
+def _derivatives(state, args, out):  # pragma: no cover - compiled
+    """dU/dt and dh/dt of one copy, in the integrators' signature (RK4's right-hand side).
+
+    ``state`` is ``(u, h)``, ``out`` is ``(du, dh)``, ``args`` is ``(current, net, dt)``.
+    """
+    u, h = state
+    du, dh = out
+    current, net, _ = args
     table, act_pre, act_lo_inv, act, in_ptr, in_act, syn = net
     _activations(u, act_pre, act_lo_inv, act)
     for i in range(u.shape[0]):
@@ -679,45 +693,22 @@ def _derivatives(u, h, current, du, dh, net):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _euler_copy(u, h, current, work, net, dt):  # pragma: no cover - compiled
-    """SNS-Toolbox's Euler step of one copy: h first, then U with the new h."""
+def _toolbox_derivatives(state, args, out):  # pragma: no cover - compiled
+    """SNS-Toolbox's slopes (Euler's right-hand side): dU/dt at the Euler-advanced h.
+
+    dh/dt is taken at (U, h); dU/dt at (U, h + dt dh/dt), the h that this Euler step ends
+    with (computed by the same expression, so the same bits), as SNS-Toolbox updates h first.
+    Same signature as :func:`_derivatives`.
+    """
+    u, h = state
+    du, dh = out
+    current, net, dt = args
     table, act_pre, act_lo_inv, act, in_ptr, in_act, syn = net
-    du = work[0]
     _activations(u, act_pre, act_lo_inv, act)
     for i in range(u.shape[0]):
-        h_new = h[i] + dt * _dh_dt(i, u[i], h[i], table)
-        du[i] = _du_dt(i, u[i], h_new, current[i], table, in_ptr, in_act, syn, act)
-        h[i] = h_new  # safe: the channel activations already hold this step's voltages
-    for i in range(u.shape[0]):
-        u[i] = u[i] + dt * du[i]
-
-
-@numba.njit(cache=True, inline="always")
-def _rk4_copy(u, h, current, work, net, dt):  # pragma: no cover - compiled
-    """Classical RK4 step of one copy on (U, h), the applied current held over the step."""
-    n = u.shape[0]
-    ku, kh, us, hs, acc_u, acc_h = work[0], work[1], work[2], work[3], work[4], work[5]
-    half = 0.5 * dt
-    _derivatives(u, h, current, ku, kh, net)  # stage 1 at the start point
-    for i in range(n):
-        acc_u[i] = ku[i]
-        acc_h[i] = kh[i]
-        us[i] = u[i] + half * ku[i]
-        hs[i] = h[i] + half * kh[i]
-    # Stages 2 and 3 at the midpoints; the derivative pass must finish before us is rewritten.
-    for stage in range(2):
-        _derivatives(us, hs, current, ku, kh, net)
-        step_to = half if stage == 0 else dt
-        for i in range(n):
-            acc_u[i] += 2.0 * ku[i]
-            acc_h[i] += 2.0 * kh[i]
-            us[i] = u[i] + step_to * ku[i]
-            hs[i] = h[i] + step_to * kh[i]
-    _derivatives(us, hs, current, ku, kh, net)  # stage 4 at the end point
-    sixth = dt / 6.0
-    for i in range(n):
-        u[i] = u[i] + sixth * (acc_u[i] + ku[i])
-        h[i] = h[i] + sixth * (acc_h[i] + kh[i])
+        dh_i = _dh_dt(i, u[i], h[i], table)
+        dh[i] = dh_i
+        du[i] = _du_dt(i, u[i], h[i] + dt * dh_i, current[i], table, in_ptr, in_act, syn, act)
 
 
 @numba.njit(cache=True, inline="always")
@@ -744,10 +735,14 @@ def _checked_advance(u, h, current, work, net, dt, method):  # pragma: no cover 
         return first_non_finite(u, h, current)
     for b in range(u.shape[0]):
         cb = current[0] if current.shape[0] == 1 else current[b]
-        if method == _EULER:
-            _euler_copy(u[b], h[b], cb, work[b], net, dt)
+        w = work[b]
+        state = (u[b], h[b])
+        if method == EULER_CODE:
+            euler_step(_toolbox_derivatives, state, (cb, net, dt), dt, (w[0], w[1]))
         else:
-            _rk4_copy(u[b], h[b], cb, work[b], net, dt)
+            acc = (w[4], w[5])  # the running sum needs no pair: acc stands in for it
+            rk4_work = ((w[0], w[1]), (w[2], w[3]), acc, acc)
+            rk4_step(_derivatives, state, (cb, net, dt), dt, rk4_work, _STAGE_SUM)
     return -1
 
 
@@ -824,13 +819,6 @@ def _check_state(network: SNSNetwork, state: SNSState) -> None:
         raise ValueError(f"state: expected {network.n_neurons} neurons, got {state.n_neurons}")
 
 
-def _method_code(method: object) -> int:
-    code = _METHOD_CODE.get(method, -1) if isinstance(method, str) else -1
-    if code < 0:
-        code = one_of("method", _METHOD_CODE, method)
-    return code
-
-
 def step_inplace(
     params: Model,
     state: SNSState,
@@ -859,7 +847,7 @@ def step_inplace(
     """
     # The hot path: a handful of cheap checks, then one compiled call.
     network = params if type(params) is SNSNetwork else _as_network(params)
-    code = _method_code(method)
+    code = integrator_code("method", method)
     if not (type(dt) is float and 0.0 < dt < math.inf):
         dt = positive_float("dt", dt, unit="ms")
     if type(state) is not SNSState or state.u.shape[-1] != network.neurons.n_neurons:
@@ -960,7 +948,7 @@ def simulate(
         ValueError: On a bad ``dt``, ``method`` or shape, or a non-finite current or state.
     """
     network = _as_network(params)
-    code = _method_code(method)
+    code = integrator_code("method", method)
     dt = positive_float("dt", dt, unit="ms")
     _check_state(network, state)
     n = state.n_neurons
