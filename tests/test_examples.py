@@ -23,14 +23,18 @@ def readme_python_blocks() -> list[str]:
 
 def test_readme_python_snippets_run_as_written(capsys):
     blocks = readme_python_blocks()
-    assert len(blocks) >= 2  # the closed loop and the Gymnasium environment
+    assert len(blocks) >= 3  # a study with evaluate, the closed loop, the Gymnasium env
     for number, block in enumerate(blocks):
         # Each in a namespace of its own: a block must bring its own imports and names.
         exec(compile(block, f"README.md python block {number}", "exec"), {"__name__": "readme"})
     printed = capsys.readouterr().out.splitlines()
-    walked = float(printed[0].split()[1])
-    assert printed[0].endswith("mm in 2.0 s") and walked > 5  # about 3 BL/s for 2 s
-    assert printed[1] == "1000"
+    # The study: each coupling's walk, measured after its lock-in (about 3.3 BL/s).
+    couplings = [line.split() for line in printed[:2]]
+    assert [c for c, _ in couplings] == ["0.5", "1.0"]
+    assert all(float(speed) > 2.0 for _, speed in couplings)
+    walked = float(printed[2].split()[1])
+    assert printed[2].endswith("mm in 2.0 s") and walked > 5  # about 3 BL/s for 2 s
+    assert printed[3] == "1000"
 
 
 def test_readme_states_the_venv_activation_before_bare_commands():
