@@ -188,13 +188,16 @@ def test_a_body_whose_names_collide_or_are_missing_is_refused():
 
 
 def test_bad_body_values_are_refused_naming_the_field():
-    with pytest.raises(ValueError, match="QuadrupedSpec.thigh = -0.1: expected a finite value"):
+    with pytest.raises(ValueError,
+                       match="QuadrupedSpec.thigh = -0.1: expected a finite number > 0 m"):
         replace(toy_quadruped(), thigh=-0.1)
-    with pytest.raises(ValueError, match="HopperSpec.knee_k = 0.0: expected a finite value > 0"):
+    with pytest.raises(ValueError,
+                       match="HopperSpec.knee_k = 0.0: expected a finite number > 0 N m/rad"):
         replace(toy_hopper(), knee_k=0.0)
     with pytest.raises(ValueError, match="bend_deg = 80.0: the shank .* cannot reach below"):
         replace(toy_hopper(), shank=0.1, bend_deg=80.0)
-    with pytest.raises(ValueError, match="ServoJoint.kp = nan: expected a finite value >= 0"):
+    with pytest.raises(ValueError,
+                       match="ServoJoint.kp = nan: expected a finite number >= 0 N m/rad"):
         ServoJoint(kp=float("nan"), kv=0, max_torque=1, damping=0, armature=0, range_deg=90)
     with pytest.raises(ValueError, match="LegSpec\\('L'\\).joints = \\(\\): expected one"):
         LegSpec("L", (), "f", "s", "t")

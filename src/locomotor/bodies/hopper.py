@@ -9,7 +9,6 @@ forward and the shank back, so that the foot lies straight below the hip.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from locomotor.bodies.contract import LeggedBody, LegSpec
@@ -22,8 +21,10 @@ from locomotor.bodies.limbs import (
     segment,
     servo_hinge,
     zigzag_leg,
+    zigzag_standing_height,
 )
 from locomotor.bodies.mjcf import SI, MjcfFragment, Units, element
+from locomotor.parameters import check_fields, param
 
 _ROOT = "trunk"
 _LEG = "leg"
@@ -56,39 +57,33 @@ class HopperSpec(LeggedBody):
     """
 
     name: str
-    body_length: float
-    trunk_radius: float
-    trunk_mass: float
-    thigh: float
-    shank: float
-    segment_mass: float
-    leg_radius: float
-    foot_radius: float
+    body_length: float = param(unit="m", low=0.0, low_open=True)
+    trunk_radius: float = param(unit="m", low=0.0, low_open=True)
+    trunk_mass: float = param(unit="kg", low=0.0, low_open=True)
+    thigh: float = param(unit="m", low=0.0, low_open=True)
+    shank: float = param(unit="m", low=0.0, low_open=True)
+    segment_mass: float = param(unit="kg", low=0.0, low_open=True)
+    leg_radius: float = param(unit="m", low=0.0, low_open=True)
+    foot_radius: float = param(unit="m", low=0.0, low_open=True)
     bend_deg: float
     hip: ServoJoint
-    knee_k: float
+    knee_k: float = param(unit="N m/rad", low=0.0, low_open=True)
     knee_damping: float
     knee_range_deg: float = 60.0
     friction: float = 1.0
     units: Units = SI
-    physics_dt: float = 5e-4
-    contact_timeconst: float = 4e-3
+    physics_dt: float = param(5e-4, unit="s", low=0.0, low_open=True)
+    contact_timeconst: float = param(4e-3, unit="s", low=0.0, low_open=True)
     contact_distance: float = 0.0
 
     def __post_init__(self) -> None:
-        for key in ("body_length", "trunk_radius", "trunk_mass", "thigh", "shank",
-                    "segment_mass", "leg_radius", "foot_radius", "knee_k", "physics_dt",
-                    "contact_timeconst"):
-            value = getattr(self, key)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"HopperSpec.{key} = {value!r}: expected a finite value > 0")
+        check_fields(self, "HopperSpec")
         zigzag_leg(self.thigh, self.shank, self.bend_deg)  # refuses a leg that cannot stand
 
     @property
     def standing_height(self) -> float:
         """Trunk centre (the hip) above the ground at rest, m."""
-        knee, ankle = zigzag_leg(self.thigh, self.shank, self.bend_deg)
-        return -(knee[2] + ankle[2]) + self.foot_radius
+        return zigzag_standing_height(self.thigh, self.shank, self.bend_deg, self.foot_radius)
 
     @property
     def root_body(self) -> str:

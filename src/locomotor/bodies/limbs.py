@@ -18,6 +18,7 @@ from locomotor.bodies.mjcf import (
     Units,
     element,
 )
+from locomotor.parameters import check_fields, param
 
 PITCH_AXIS = (0.0, -1.0, 0.0)
 """Hinge axis about -y: a positive angle swings a hanging segment's tip forward (+x)."""
@@ -36,18 +37,15 @@ class ServoJoint:
         range_deg: Symmetric joint range about rest, degrees.
     """
 
-    kp: float
-    kv: float
-    max_torque: float
-    damping: float
-    armature: float
-    range_deg: float
+    kp: float = param(unit="N m/rad", low=0.0)
+    kv: float = param(unit="N m s/rad", low=0.0)
+    max_torque: float = param(unit="N m", low=0.0)
+    damping: float = param(unit="N m s/rad", low=0.0)
+    armature: float = param(unit="kg m^2", low=0.0)
+    range_deg: float = param(unit="deg", low=0.0)
 
     def __post_init__(self) -> None:
-        for name in ("kp", "kv", "max_torque", "damping", "armature", "range_deg"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"ServoJoint.{name} = {value!r}: expected a finite value >= 0")
+        check_fields(self, "ServoJoint")
 
 
 def hinge(units: Units, name: str, range_deg: float, stiffness: float = 0.0,
@@ -118,3 +116,10 @@ def zigzag_leg(thigh: float, shank: float, bend_deg: float) -> tuple[
         raise ValueError(f"bend_deg = {bend_deg!r}: the shank ({shank!r} m) cannot reach below "
                          "the hip; expected a smaller bend")
     return knee, (-knee[0], 0.0, -math.sqrt(drop))
+
+
+def zigzag_standing_height(thigh: float, shank: float, bend_deg: float,
+                           foot_radius: float) -> float:
+    """Height of the hip above the ground of a :func:`zigzag_leg` standing on its foot, m."""
+    knee, ankle = zigzag_leg(thigh, shank, bend_deg)
+    return -(knee[2] + ankle[2]) + foot_radius

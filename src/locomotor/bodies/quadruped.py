@@ -10,7 +10,6 @@ and an accelerometer (``trunk_accel``).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from locomotor.bodies.contract import LeggedBody, LegSpec
@@ -22,8 +21,10 @@ from locomotor.bodies.limbs import (
     segment,
     servo_hinge,
     zigzag_leg,
+    zigzag_standing_height,
 )
 from locomotor.bodies.mjcf import SI, MjcfFragment, Units, element
+from locomotor.parameters import check_fields, param
 
 QUADRUPED_LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
 """Leg order: left front, right front, left hind, right hind."""
@@ -55,37 +56,31 @@ class QuadrupedSpec(LeggedBody):
     """
 
     name: str
-    body_length: float
-    body_width: float
-    trunk_height: float
-    trunk_mass: float
-    thigh: float
-    shank: float
-    segment_mass: float
-    leg_radius: float
-    foot_radius: float
+    body_length: float = param(unit="m", low=0.0, low_open=True)
+    body_width: float = param(unit="m", low=0.0, low_open=True)
+    trunk_height: float = param(unit="m", low=0.0, low_open=True)
+    trunk_mass: float = param(unit="kg", low=0.0, low_open=True)
+    thigh: float = param(unit="m", low=0.0, low_open=True)
+    shank: float = param(unit="m", low=0.0, low_open=True)
+    segment_mass: float = param(unit="kg", low=0.0, low_open=True)
+    leg_radius: float = param(unit="m", low=0.0, low_open=True)
+    foot_radius: float = param(unit="m", low=0.0, low_open=True)
     bend_deg: float
     joints: ServoJoint
     friction: float = 1.0
     units: Units = SI
-    physics_dt: float = 5e-4
-    contact_timeconst: float = 4e-3
+    physics_dt: float = param(5e-4, unit="s", low=0.0, low_open=True)
+    contact_timeconst: float = param(4e-3, unit="s", low=0.0, low_open=True)
     contact_distance: float = 0.0
 
     def __post_init__(self) -> None:
-        for key in ("body_length", "body_width", "trunk_height", "trunk_mass", "thigh", "shank",
-                    "segment_mass", "leg_radius", "foot_radius", "physics_dt",
-                    "contact_timeconst"):
-            value = getattr(self, key)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"QuadrupedSpec.{key} = {value!r}: expected a finite value > 0")
+        check_fields(self, "QuadrupedSpec")
         zigzag_leg(self.thigh, self.shank, self.bend_deg)  # refuses a leg that cannot stand
 
     @property
     def standing_height(self) -> float:
         """Trunk centre above the ground at rest, m: the hips' height."""
-        knee, ankle = zigzag_leg(self.thigh, self.shank, self.bend_deg)
-        return -(knee[2] + ankle[2]) + self.foot_radius
+        return zigzag_standing_height(self.thigh, self.shank, self.bend_deg, self.foot_radius)
 
     @property
     def root_body(self) -> str:

@@ -101,3 +101,14 @@ def check_samples(total: int, dt_s: float) -> None:
             f"dt_s = {dt_s!r}: the run would take {total} samples, expected at most "
             f"{MAX_SAMPLES} (a larger dt_s or shorter durations)"
         )
+
+
+def checked_config(config: object, cls: type) -> None:
+    """Refuse a ``config`` that is no ``cls``, and check it again (``config.validate()``).
+
+    For an ``evaluate`` called from code, whose config may have been built or changed
+    around its checks.
+    """
+    if not isinstance(config, cls):
+        raise ConfigError(f"config: expected an {cls.__name__}, got {type(config).__name__}")
+    config.validate()  # type: ignore[attr-defined]

@@ -68,11 +68,8 @@ class Experiment:
             its metrics. Bad input is refused with a ConfigError before
             :func:`~locomotor.experiments.output.start_run` makes the run's folder;
             anything raised after that is a failure of the run, not of its input.
-        outputs: Every file a run may write, as paths relative to its folder
-            (``fnmatch`` patterns allowed); ``--overwrite`` removes only these.
-        resumes_from: For an experiment that resumes, the log it continues from when run
-            again into the same folder (it checks the log is its own): a folder holding
-            it is not refused as an earlier run's. None for the others.
+        outputs: What its record declares (:attr:`ExperimentSpec.outputs`).
+        resumes_from: What its record declares (:attr:`ExperimentSpec.resumes_from`).
     """
 
     id: str

@@ -54,6 +54,7 @@ from locomotor.experiments.checks import (
     at_least,
     check_samples,
     check_seed,
+    checked_config,
     finite,
     positive,
     positive_tuple,
@@ -452,11 +453,7 @@ def evaluate(config: SnsProprioceptionConfig, seed: int = 0) -> ProprioceptionRe
     Raises:
         ConfigError: On a bad config or seed.
     """
-    if not isinstance(config, SnsProprioceptionConfig):
-        raise ConfigError(
-            f"config: expected an SnsProprioceptionConfig, got {type(config).__name__}"
-        )
-    config.validate()
+    checked_config(config, SnsProprioceptionConfig)
     seed = check_seed(seed)
     params = config.encoder_params()
     protocol = joint_protocol(config)

@@ -43,6 +43,7 @@ from locomotor.experiments.checks import (
     boolean,
     check_samples,
     check_seed,
+    checked_config,
     finite,
     positive,
     positive_tuple,
@@ -281,9 +282,7 @@ def evaluate(config: SnsStrainFilterConfig, seed: int = 0) -> StrainFilterResult
     Raises:
         ConfigError: On a bad config or seed.
     """
-    if not isinstance(config, SnsStrainFilterConfig):
-        raise ConfigError(f"config: expected an SnsStrainFilterConfig, got {type(config).__name__}")
-    config.validate()
+    checked_config(config, SnsStrainFilterConfig)
     seed = check_seed(seed)
     params = config.filter_params()
     series = trapezoid_series(config)
