@@ -23,6 +23,15 @@ from locomotor.sim.loop import hexapod_loop
 from locomotor.sim.observation import Observation
 from locomotor.sim.rates import Rates
 
+
+def walknet_config(**settings):
+    """A walknet-v1 config from --set style settings (short keys such as ``rules``)."""
+    from locomotor.experiments.config import apply_overrides
+    from locomotor.experiments.walknet import WalknetConfig
+
+    overrides = [f"{key}={value}" for key, value in settings.items()]
+    return apply_overrides(WalknetConfig(), overrides, "walknet-v1")
+
 L1, L2, L3, R1 = 0, 1, 2, 3
 PRO, RET, LEV, DEP, EXT, FLX = range(6)
 
@@ -253,7 +262,36 @@ def test_walknet_config_refuses_bad_input():
     with pytest.raises(ConfigError, match="duration"):
         WalknetConfig(duration=-1.0)
     with pytest.raises(ConfigError, match="control_dt"):
-        WalknetConfig(control_dt=1.5e-4)
+        walknet_config(control_dt=1.5e-4)
+    # A 0.3 ms neural step in the 1 ms control step advanced the networks 0.9 ms a step.
+    with pytest.raises(ConfigError, match=r"controller.neural_dt_ms = 0.3: expected a whole "
+                                          r"fraction of the control step, 1 ms"):
+        walknet_config(**{"controller.neural_dt_ms": 0.3})
+    with pytest.raises(ConfigError,
+                       match=r"controller.preset: expected one of \['arena_class_1'"):
+        walknet_config(**{"controller.preset": "no_such_neuron"})
+    with pytest.raises(ConfigError, match=r"terrain_amplitude_bl = 0.3: expected a finite "
+                                          r"number in \(0, 0.3\)"):
+        walknet_config(terrain_amplitude_bl=0.3)
+
+
+def test_every_parameter_of_the_controller_is_a_dotted_key():
+    from locomotor.experiments.config import config_keys
+    from locomotor.experiments.walknet import WalknetConfig
+
+    config = walknet_config(**{"controller.neural_dt_ms": 0.5, "controller.rate_tau_ms": 8,
+                               "controller.preset": "regular_spiking",
+                               "controller.path.stride_bl": 0.2, "rules": "off",
+                               "physics_dt": 5e-5})
+    assert config.controller.neural_dt_ms == 0.5 and config.controller.rate_tau_ms == 8.0
+    assert config.controller.preset == "regular_spiking"
+    assert config.controller.path.stride_bl == 0.2
+    assert config.controller.rules is False and config.rates.physics_dt == 5e-5
+    keys = config_keys(WalknetConfig())
+    for name in ("period_s", "neural_dt_ms", "rate_tau_ms", "max_rate_hz", "preset",
+                 "attitude_kp", "posture_gain", "tilt_tau_ms", "gc_hold_ms", "min_dwell",
+                 "initial_noise_mv"):
+        assert f"controller.{name}" in keys, name
 
 
 def test_lateral_pushes_follow_their_seed():
@@ -390,7 +428,7 @@ def test_a_tilt_within_the_deadband_moves_no_leg(hexapod, reference):
 def _arm(**settings):
     from locomotor.experiments import walknet
 
-    config = walknet.WalknetConfig(**settings)
+    config = walknet_config(**settings)
     prepared = walknet.prepare(config)
     result = prepared.loop.run(config.duration, np.random.default_rng(0))
     assert result.unstable is None
@@ -398,10 +436,8 @@ def _arm(**settings):
 
 
 def test_attitude_control_levels_the_body_on_uneven_terrain():
-    from locomotor.experiments.walknet import Perturb, Switch
-
-    off = _arm(duration=6.0, perturb=Perturb.TERRAIN, attitude=Switch.OFF)
-    on = _arm(duration=6.0, perturb=Perturb.TERRAIN, attitude=Switch.ON)
+    off = _arm(duration=6.0, perturb="terrain", attitude="off")
+    on = _arm(duration=6.0, perturb="terrain", attitude="on")
     assert off["falls"] == on["falls"] == 0
     # About level and about the mean: not only the mean tilt (-6 deg of pitch) removed.
     for key in ("rms_roll_deg", "rms_pitch_deg", "rms_roll_about_mean_deg",
@@ -410,10 +446,8 @@ def test_attitude_control_levels_the_body_on_uneven_terrain():
 
 
 def test_without_the_rules_the_tripod_drifts_apart_under_pushes():
-    from locomotor.experiments.walknet import Perturb, Switch
-
-    off = _arm(duration=4.0, warmup_s=0.5, perturb=Perturb.PUSHES, rules=Switch.OFF)
-    on = _arm(duration=4.0, warmup_s=0.5, perturb=Perturb.PUSHES, rules=Switch.ON)
+    off = _arm(duration=4.0, warmup_s=0.5, perturb="pushes", rules="off")
+    on = _arm(duration=4.0, warmup_s=0.5, perturb="pushes", rules="on")
     assert on["max_tripod_phase_error"] < 0.1 and on["phase_drift_cycles"] < 0.05
     assert off["phase_drift_cycles"] > 0.5 and off["max_tripod_phase_error"] > 0.3
     assert on["tcs"] > 0.75 > off["tcs"]
@@ -508,7 +542,7 @@ def _attitude_rms(**settings):
     from locomotor.analysis.gait import rms_deg, roll_pitch_yaw
     from locomotor.experiments import walknet
 
-    config = walknet.WalknetConfig(**settings)
+    config = walknet_config(**settings)
     prepared = walknet.prepare(config)
     result = prepared.loop.run(config.duration, np.random.default_rng(0))
     assert result.unstable is None
@@ -523,9 +557,7 @@ def test_attitude_control_does_not_shake_level_walking():
     """On flat ground the body's tilt is the gait's own rocking: with attitude control on,
     RMS roll and pitch, about level and about the mean, stay within 3% (plus 0.01 deg) of
     the walk without it."""
-    from locomotor.experiments.walknet import Switch
-
-    off = _attitude_rms(duration=4.0, attitude=Switch.OFF)
-    on = _attitude_rms(duration=4.0, attitude=Switch.ON)
+    off = _attitude_rms(duration=4.0, attitude="off")
+    on = _attitude_rms(duration=4.0, attitude="on")
     for key, value in on.items():
         assert value <= 1.03 * off[key] + 0.01, (key, value, off[key])

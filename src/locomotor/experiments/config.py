@@ -184,7 +184,7 @@ def _prefixed(message: str, node: Any, path: str) -> str:
     if not path:
         return message
     names = {f.name for f in dataclasses.fields(node)}
-    if message.split(" ", 1)[0] in names:
+    if message.split(" ", 1)[0].rstrip(":,") in names:  # "name = ..." or "name: ..."
         return f"{path}.{message}"
     return f"{path}: {message}"
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
@@ -28,22 +28,16 @@ from locomotor.control.walknet.analysis import (
     tripod_error,
 )
 from locomotor.control.walknet.controller import WalknetController, WalknetParams
-from locomotor.experiments.checks import positive_fields, warmup
+from locomotor.experiments.checks import warmup
 from locomotor.experiments.config import ConfigError, json_clean
 from locomotor.experiments.registry import RunOptions
 from locomotor.experiments.shape import WalkResult, start_walk_report
+from locomotor.parameters import check_fields, param
 from locomotor.sim.loop import ClosedLoop, RunResult, SimulationUnstable, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
 from locomotor.sim.perturbation import LateralPushes
 from locomotor.sim.rates import Rates
 from locomotor.worlds.terrain import FlatWorld, UnevenWorld, World
-
-
-class Switch(StrEnum):
-    """On or off."""
-
-    ON = "on"
-    OFF = "off"
 
 
 class Sensors(StrEnum):
@@ -61,25 +55,21 @@ class Perturb(StrEnum):
     TERRAIN = "terrain"  # uneven ground
 
 
+def _default_rates() -> Rates:
+    return Rates(physics_dt=1e-4, control_dt=1e-3, record_dt=2e-3)
+
+
 @dataclass(frozen=True)
 class WalknetConfig:
-    """Config of ``walknet-v1``.
+    """Config of ``walknet-v1``: the controller's own parameters, the run's rates, the world.
 
     Attributes:
         duration: Simulated time, s.
-        rules: Coordination rules.
-        attitude: Attitude controller.
         perturb: Disturbance: none, sideways pushes, or uneven terrain.
         sensors: ``real``, or ``virtual``: first walk ``learn_s`` with the real sensors,
             learn the event timing into a CPG, then walk ``duration`` on the CPG's events
             with the real sensors disconnected.
         learn_s: Length of the real-sensor walk the virtual sensors learn from, s.
-        period_s: Reference step cycle the leg networks are tuned to, s.
-        attitude_kp: Attitude controller: CTr speed per radian of tilt, 1/s.
-        attitude_kd: Attitude controller: CTr speed per tilt speed.
-        attitude_ki: Attitude controller: speed of the body's posture tilt per radian of
-            tilt, 1/s.
-        attitude_deadband_deg: Attitude controller: tilt left alone, degrees.
         push_force_bw: Push force, share of the body weight.
         push_duration_s: Duration of a push, s.
         push_interval_s: Mean time between pushes, s.
@@ -88,72 +78,53 @@ class WalknetConfig:
             cells wide).
         terrain_seed: Seed of the terrain's heights.
         warmup_s: Seconds skipped by the metrics.
-        physics_dt: Physics step, s.
-        control_dt: Control step, s.
-        record_dt: Recording interval, s.
         contact_threshold_bw: Foot force counted as contact, share of the body weight.
+        controller: The Walknet controller: the coordination rules
+            (``controller.rules``), the attitude controller (``controller.attitude`` and
+            its gains), the reference step cycle the leg networks are tuned to, the motor
+            neurons and their neural step.
+        rates: Physics step, control step and recording interval, s; the controller's
+            neural step must divide the control step.
     """
 
-    duration: float = 10.0
-    rules: Switch = Switch.ON
-    attitude: Switch = Switch.OFF
+    duration: float = param(10.0, unit="s", low=0.0, low_open=True)
     perturb: Perturb = Perturb.NONE
     sensors: Sensors = Sensors.REAL
-    learn_s: float = 10.0
-    period_s: float = 0.2
-    attitude_kp: float = 10.0
-    attitude_kd: float = 1.0
-    attitude_ki: float = 2.0
-    attitude_deadband_deg: float = 0.3
-    push_force_bw: float = 0.05
-    push_duration_s: float = 0.05
-    push_interval_s: float = 1.0
-    terrain_amplitude_bl: float = 0.1
-    terrain_cell_bl: float = 0.25
+    learn_s: float = param(10.0, unit="s", low=0.0, low_open=True)
+    push_force_bw: float = param(0.05, low=0.0, low_open=True)
+    push_duration_s: float = param(0.05, unit="s", low=0.0, low_open=True)
+    push_interval_s: float = param(1.0, unit="s", low=0.0, low_open=True)
+    terrain_amplitude_bl: float = param(0.1, low=0.0, high=0.3, low_open=True, high_open=True)
+    terrain_cell_bl: float = param(0.25, low=0.0, high=2.0, low_open=True)
     terrain_seed: int = 3
-    warmup_s: float = 1.0
-    physics_dt: float = 1e-4
-    control_dt: float = 1e-3
-    record_dt: float = 2e-3
-    contact_threshold_bw: float = 5e-4
+    warmup_s: float = param(1.0, unit="s", low=0.0)
+    contact_threshold_bw: float = param(5e-4, low=0.0, low_open=True)
+    controller: WalknetParams = field(default_factory=WalknetParams)
+    rates: Rates = field(default_factory=_default_rates)
 
     def __post_init__(self) -> None:
-        positive_fields(self, ("duration", "period_s", "push_force_bw", "push_duration_s",
-                               "push_interval_s", "terrain_amplitude_bl", "terrain_cell_bl",
-                               "physics_dt", "control_dt", "record_dt",
-                               "contact_threshold_bw"))
-        for name in ("attitude_kp", "attitude_kd", "attitude_ki", "attitude_deadband_deg"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"{name} = {value!r}: expected a number >= 0")
+        try:
+            check_fields(self)
+            self.rates.neural_substeps(self.controller.neural_dt_ms, "controller.neural_dt_ms")
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
         warmup(self)
-        if not (math.isfinite(self.learn_s) and self.learn_s > self.warmup_s + 4 * self.period_s):
+        period = self.controller.period_s
+        if not (math.isfinite(self.learn_s) and self.learn_s > self.warmup_s + 4 * period):
             raise ConfigError(
                 f"learn_s = {self.learn_s!r}: expected more than warmup_s + 4 periods "
-                f"({self.warmup_s + 4 * self.period_s:g} s), enough cycles to learn from"
+                f"({self.warmup_s + 4 * period:g} s), enough cycles to learn from"
             )
         if self.push_interval_s <= self.push_duration_s:
             raise ConfigError(
                 f"push_interval_s = {self.push_interval_s!r}: expected more than "
                 f"push_duration_s = {self.push_duration_s!r}"
             )
-        if self.terrain_cell_bl > 2.0:
-            raise ConfigError(
-                f"terrain_cell_bl = {self.terrain_cell_bl!r}: expected at most 2 body lengths"
-            )
-        if self.terrain_amplitude_bl >= 0.3:
-            raise ConfigError(
-                f"terrain_amplitude_bl = {self.terrain_amplitude_bl!r}: expected < 0.3 body "
-                "lengths (the fly stands about 0.3 body lengths high)"
-            )
-        self.rates()
 
-    def rates(self) -> Rates:
-        """The run's rates (raises ConfigError when they do not divide evenly)."""
-        try:
-            return Rates(self.physics_dt, self.control_dt, self.record_dt)
-        except ValueError as error:
-            raise ConfigError(str(error)) from None
+
+def switch(on: bool) -> str:
+    """``"on"`` or ``"off"``, as the metrics and titles name a rule or controller."""
+    return "on" if on else "off"
 
 
 @dataclass
@@ -188,19 +159,9 @@ def prepare(config: WalknetConfig, hexapod: HexapodModel | None = None) -> Prepa
     """
     spec = fly()
     if hexapod is None:
-        hexapod = build_hexapod_model(spec, _world(config, spec.body_length), config.physics_dt)
-    controller = WalknetController(
-        hexapod,
-        WalknetParams(
-            period_s=config.period_s,
-            rules=config.rules is Switch.ON,
-            attitude=config.attitude is Switch.ON,
-            attitude_kp=config.attitude_kp,
-            attitude_kd=config.attitude_kd,
-            attitude_ki=config.attitude_ki,
-            attitude_deadband_deg=config.attitude_deadband_deg,
-        ),
-    )
+        hexapod = build_hexapod_model(spec, _world(config, spec.body_length),
+                                      config.rates.physics_dt)
+    controller = WalknetController(hexapod, config.controller)
     pushes = None
     if config.perturb is Perturb.PUSHES:
         pushes = LateralPushes(
@@ -209,7 +170,7 @@ def prepare(config: WalknetConfig, hexapod: HexapodModel | None = None) -> Prepa
             config.push_duration_s,
             config.push_interval_s,
         )
-    loop = hexapod_loop(hexapod, config.rates(), controller,
+    loop = hexapod_loop(hexapod, config.rates, controller,
                         contact_threshold_bw=config.contact_threshold_bw, perturbation=pushes)
     # A duration shorter than one sample, or a recording too large for the memory, is
     # refused here, before anything is written (the virtual sensors' learning walk too).
@@ -233,17 +194,17 @@ def walk_metrics(prepared: PreparedWalknet, result: RunResult) -> dict[str, Any]
         "wall_seconds": result.wall_seconds,
         "real_time_factor": result.real_time_factor,
         "unstable": None if result.unstable is None else str(result.unstable),
-        "rules": config.rules.value,
-        "attitude": config.attitude.value,
+        "rules": switch(config.controller.rules),
+        "attitude": switch(config.controller.attitude),
         "perturb": config.perturb.value,
     }
-    warmup = min(config.warmup_s, max(0.0, rec.time[-1] - 2 * config.record_dt))
+    warmup = min(config.warmup_s, max(0.0, rec.time[-1] - 2 * config.rates.record_dt))
     if len(rec) < 3:
         return metrics
     summary = gait_summary(
-        rec.foot_contact, rec.body_pos, rec.body_quat, config.record_dt, spec.body_length,
+        rec.foot_contact, rec.body_pos, rec.body_quat, config.rates.record_dt, spec.body_length,
         warmup_s=warmup, min_height=0.5 * spec.standing_height,
-        min_run_s=0.06 * config.period_s,
+        min_run_s=0.06 * config.controller.period_s,
     )
     times, phases = phase_series(controller.events, warmup)
     errors = tripod_error(phases)
@@ -437,10 +398,10 @@ def write_plots(prepared: PreparedWalknet, result: RunResult, out_dir: Path) -> 
     rec, config = result.recording, prepared.config
     if len(rec) < 2:
         return []
-    dt, period = config.record_dt, config.period_s
+    dt, period = config.rates.record_dt, config.controller.period_s
     contacts = debounce_contacts(rec.foot_contact, max(1, round(0.06 * period / dt)))
     last = slice(max(0, len(rec) - round(10 * period / dt)), None)
-    title = f"walknet, rules {config.rules.value}, last 10 cycles"
+    title = f"walknet, rules {switch(config.controller.rules)}, last 10 cycles"
     plot_stepping_diagram(contacts[last], dt, LEG_NAMES, title=title,
                           path=out_dir / "stepping_diagram.png", t0=float(rec.time[last][0]))
     plot_attitude(rec.time, roll_pitch_yaw(rec.body_quat), path=out_dir / "attitude.png")
@@ -513,8 +474,8 @@ def run(config: WalknetConfig, options: RunOptions) -> dict[str, Any]:
     video, on_sample, notes = attach_video(prepared.hexapod.model, 30.0, options.video,
                                            full=options.video_full)
     total = config.duration + (config.learn_s if config.sensors is Sensors.VIRTUAL else 0.0)
-    with ProgressBar(config.rates().control_steps(total), enabled=options.progress,
-                     step_s=config.rates().control_dt) as bar:
+    with ProgressBar(config.rates.control_steps(total), enabled=options.progress,
+                     step_s=config.rates.control_dt) as bar:
         result = simulate(prepared, options.seed, bar.update, on_sample)
     return report(result, options.out_dir, video, notes)
 
@@ -577,5 +538,5 @@ def _walk_report_metrics(
     return metrics
 
 
-__all__ = ["Perturb", "Sensors", "Switch", "WalknetConfig", "evaluate", "prepare", "report",
+__all__ = ["Perturb", "Sensors", "WalknetConfig", "evaluate", "prepare", "report",
            "run", "simulate", "walk_metrics"]

@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,13 +22,13 @@ import numpy as np
 from locomotor.analysis.gait import debounce_contacts, roll_pitch_yaw, tripod_coordination_strength
 from locomotor.bodies.legs import LEG_NAMES
 from locomotor.control.walknet.analysis import phase_series, tripod_error
+from locomotor.control.walknet.controller import WalknetParams
 from locomotor.experiments.config import ConfigError
 from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.experiments.walknet import (
     Perturb,
     PreparedWalknet,
-    Switch,
     WalknetConfig,
     prepare,
     walk_metrics,
@@ -84,28 +84,32 @@ class WalknetCompareConfig:
 
     def arm(self, name: str) -> WalknetConfig:
         """The ``walknet-v1`` config of one arm."""
-        base = WalknetConfig(
+        settings = {
+            "rules_off": (False, False, Perturb.PUSHES),
+            "rules_on": (True, False, Perturb.PUSHES),
+            "attitude_off": (True, False, Perturb.TERRAIN),
+            "attitude_on": (True, True, Perturb.TERRAIN),
+        }
+        rules, attitude, perturb = settings[name]
+        return WalknetConfig(
             duration=self.duration,
-            period_s=self.period_s,
+            perturb=perturb,
             push_force_bw=self.push_force_bw,
             push_interval_s=self.push_interval_s,
             terrain_amplitude_bl=self.terrain_amplitude_bl,
             terrain_cell_bl=self.terrain_cell_bl,
             terrain_seed=self.terrain_seed,
-            attitude_kp=self.attitude_kp,
-            attitude_kd=self.attitude_kd,
-            attitude_ki=self.attitude_ki,
-            attitude_deadband_deg=self.attitude_deadband_deg,
             warmup_s=self.warmup_s,
+            controller=WalknetParams(
+                period_s=self.period_s,
+                rules=rules,
+                attitude=attitude,
+                attitude_kp=self.attitude_kp,
+                attitude_kd=self.attitude_kd,
+                attitude_ki=self.attitude_ki,
+                attitude_deadband_deg=self.attitude_deadband_deg,
+            ),
         )
-        settings = {
-            "rules_off": (Switch.OFF, Switch.OFF, Perturb.PUSHES),
-            "rules_on": (Switch.ON, Switch.OFF, Perturb.PUSHES),
-            "attitude_off": (Switch.ON, Switch.OFF, Perturb.TERRAIN),
-            "attitude_on": (Switch.ON, Switch.ON, Perturb.TERRAIN),
-        }
-        rules, attitude, perturb = settings[name]
-        return replace(base, rules=rules, attitude=attitude, perturb=perturb)
 
 
 def tcs_over_time(contacts: np.ndarray, dt: float, window_s: float) -> tuple[np.ndarray, ...]:
@@ -128,7 +132,7 @@ def _plot_rules(runs: dict[str, tuple[PreparedWalknet, RunResult]], config: Walk
     for column, arm in enumerate(("rules_off", "rules_on")):
         prepared, result = runs[arm]
         rec = result.recording
-        dt = prepared.config.record_dt
+        dt = prepared.config.rates.record_dt
         contacts = debounce_contacts(rec.foot_contact, max(1, round(0.06 * config.period_s / dt)))
         # The last ten cycles: by then the unruled tripod has drifted apart.
         first = slice(max(0, len(rec) - round(10 * config.period_s / dt)), None)
@@ -293,7 +297,7 @@ def run(config: WalknetCompareConfig, options: RunOptions) -> dict[str, Any]:
     from locomotor.experiments.output import ProgressBar
 
     prepared = prepare_arms(config)
-    rates = prepared[ARMS[0]].config.rates()
+    rates = prepared[ARMS[0]].config.rates
     steps = rates.control_steps(config.duration)
     # Simulated seconds of the four arms together, one after the other.
     with ProgressBar(len(ARMS) * steps, enabled=options.progress,
