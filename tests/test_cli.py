@@ -1,6 +1,9 @@
 """The locomotor command: listing, running, determinism, and refusing bad input."""
 
 import json
+import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -471,8 +474,10 @@ def test_overwrite_removes_a_runs_subfolders_only_when_they_hold_only_its_files(
 # --------------------------------------------------------------------------------------------
 # Ctrl-C, progress off a terminal, and input that would run something other than asked for.
 # --------------------------------------------------------------------------------------------
-def interrupt_once_simulating(folder, *args):
+def interrupt_once_simulating(folder, *args, marker="s simulated"):
     """Run ``locomotor run ARGS`` in ``folder``; Ctrl-C once its first progress line came.
+
+    ``marker`` is what the awaited progress line holds, or a test of the line.
 
     Returns:
         ``(lines before the progress line, the progress line, the rest of stderr, status)``.
@@ -493,7 +498,8 @@ def interrupt_once_simulating(folder, *args):
         # Lines before the first progress line (e.g. what is being compiled, the stage) are
         # kept apart: once the progress line comes, it is simulating.
         progress = process.stderr.readline()
-        while progress and "s simulated" not in progress:
+        awaited = marker if callable(marker) else (lambda line: marker in line)
+        while progress and not awaited(progress):
             before.append(progress)
             progress = process.stderr.readline()
         process.send_signal(signal.SIGINT)
@@ -510,6 +516,38 @@ def assert_one_interrupted_line(rest, code, experiment_id):
     lines = rest.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"locomotor: {experiment_id} interrupted at t")
     assert "what was recorded until then is in run" in lines[0]
+
+
+@pytest.mark.parametrize("experiment_id", ["climb-learn-v1", "climb-test-v1"])
+def test_ctrl_c_in_a_campaign_keeps_and_measures_the_trials_done(tmp_path, experiment_id):
+    # Stopped once a trial or more is done (a progress line every 4 s says how many).
+    _, progress, rest, code = interrupt_once_simulating(
+        tmp_path, experiment_id, "--out", "run", "--set", "trials=200",
+        marker=lambda line: re.search(r": [1-9][0-9]* / 200 trials", line) is not None)
+    assert progress.startswith(f"{experiment_id}: ") and "/ 200 trials" in progress
+    assert code == 130, rest
+    lines = rest.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"locomotor: {experiment_id} interrupted")
+    assert "metrics.json measures it" in lines[0]
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    logged = (tmp_path / "run" / "trials.jsonl").read_text().splitlines()
+    assert metrics["interrupted"] is True and 1 <= len(logged) < 200
+    assert len(metrics["furthest_phase_per_trial"]) == len(logged)
+    # The campaign counts the trials it has; the test, the trials it was asked for.
+    assert metrics["trials"] == (len(logged) if experiment_id == "climb-learn-v1" else 200)
+    if experiment_id == "climb-learn-v1":
+        assert metrics["memory"] is None  # nothing learned from a campaign not done
+        # Run again into the same folder, the campaign resumes after the trials logged.
+        again = subprocess.Popen(
+            [sys.executable, "-m", "locomotor.cli", "run", experiment_id, "--out", "run",
+             "--set", "trials=200", "--no-progress"],
+            cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+        try:
+            said = again.stderr.readline()  # the first thing it says
+        finally:
+            again.kill()
+            again.wait(timeout=60)
+        assert f"resuming at trial {len(logged) + 1} of 200" in said, said
 
 
 def test_ctrl_c_in_walknet_compare_keeps_and_measures_the_arms_that_walked(tmp_path):

@@ -41,6 +41,7 @@ from locomotor.learn.campaign import LogContents, OnStep, read_log_contents, run
 from locomotor.learn.climb_trial import ClimbTrial, TrialConfig
 from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase, ClimbSensor, StepEdge
 from locomotor.learn.memory import ClimbExample, ClimbMemory, load_memory, train_memory
+from locomotor.sim.loop import interrupted
 
 
 @dataclass(frozen=True)
@@ -425,7 +426,10 @@ def evaluate(config: ClimbLearnConfig, seed: int = 0, bar: ProgressBar | None = 
                            on_trial=lambda: bar.update(1), on_step=trial_heartbeat(bar))
     wall = time.perf_counter() - started
     metrics = campaign_metrics(config, summary.trials, summary.best, summary.ran, wall)
-    memory = learn_memory(config, summary.trials, summary.best, seed)
+    # A campaign stopped by Ctrl-C keeps its trials (its log resumes them) but learns
+    # nothing yet: the best climb of the whole campaign is not known.
+    memory = None if interrupted() else learn_memory(config, summary.trials, summary.best,
+                                                     seed)
     metrics["memory"] = None
     if memory is not None:
         metrics["memory"] = json_clean({

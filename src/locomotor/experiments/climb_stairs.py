@@ -35,7 +35,7 @@ from locomotor.experiments.registry import RunOptions
 from locomotor.learn.climb_trial import ClimbTrial
 from locomotor.learn.climbing import ClimbSensor, StepEdge
 from locomotor.learn.memory import load_memory
-from locomotor.sim.loop import hexapod_loop
+from locomotor.sim.loop import hexapod_loop, keep_interrupted
 from locomotor.sim.model import build_hexapod_model
 from locomotor.worlds.terrain import StairsWorld
 
@@ -132,14 +132,19 @@ def evaluate(config: ClimbStairsConfig, seed: int = 0, bar: ProgressBar | None =
         offset = float(rng.uniform(-config.start_spread, config.start_spread))
         rows: list[np.ndarray] = []
         climbed = 0
-        for k, sensor in enumerate(sensors):
-            trial.sensor = sensor
-            result = trial.run(rng, lambda phase, rfg, k=k: proposals[k][phase], offset,
-                               trial_heartbeat(bar, trace_recorder(trial, rows, 4 * k)),
-                               reset=(k == 0))
-            if not result.climbed:
-                break
-            climbed += 1
+        try:
+            for k, sensor in enumerate(sensors):
+                trial.sensor = sensor
+                result = trial.run(rng, lambda phase, rfg, k=k: proposals[k][phase], offset,
+                                   trial_heartbeat(bar, trace_recorder(trial, rows, 4 * k)),
+                                   reset=(k == 0))
+                if not result.climbed:
+                    break
+                climbed += 1
+        except KeyboardInterrupt:  # the trials done so far are measured (keep_on_interrupt)
+            if not keep_interrupted(trial.loop.data.time):
+                raise
+            break
         stopped.append(result.reached)
         stairs_climbed.append(climbed)
         traces.append(np.array(rows))
@@ -165,6 +170,8 @@ def report(result: ClimbStairsResult, out_dir: Path | str) -> dict[str, Any]:
 
     config, stairs_climbed, traces = result.config, result.stairs_climbed, result.traces
     folder = start_run(out_dir, config, result.seed)
+    if not stairs_climbed:  # stopped by Ctrl-C in the first trial
+        return finish_run(folder, dict(result.metrics), None, [])
     n = len(config.heights)
     levels = np.cumsum(config.heights)
     shown = next((i for i, c in enumerate(stairs_climbed) if c == n), 0)

@@ -36,6 +36,7 @@ from locomotor.experiments.registry import RunOptions
 from locomotor.learn.campaign import trial_record
 from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase
 from locomotor.learn.memory import ClimbMemory, load_memory
+from locomotor.sim.loop import keep_interrupted
 
 
 @dataclass(frozen=True)
@@ -112,7 +113,13 @@ def evaluate(config: ClimbTestConfig, seed: int = 0, bar: ProgressBar | None = N
         rng = np.random.default_rng(child)
         offset = float(rng.uniform(-config.start_spread, config.start_spread))
         rows: list[np.ndarray] = []
-        result = trial.run(rng, choose, offset, trial_heartbeat(bar, trace_recorder(trial, rows)))
+        try:
+            result = trial.run(rng, choose, offset,
+                               trial_heartbeat(bar, trace_recorder(trial, rows)))
+        except KeyboardInterrupt:  # the trials done so far are measured (keep_on_interrupt)
+            if not keep_interrupted(trial.loop.data.time):
+                raise
+            break
         records.append(trial_record(index, offset, result))
         traces.append(np.array(rows))
         bar.update(1)
@@ -123,7 +130,7 @@ def evaluate(config: ClimbTestConfig, seed: int = 0, bar: ProgressBar | None = N
         "step_height_m": config.step_height,
         "trials": config.trials,
         "climbs": climbs,
-        "success_rate": climbs / config.trials,
+        "success_rate": climbs / len(records) if records else None,
         "furthest_phase_per_trial": [r["reached_phase"] for r in records],
         "values_used": None if proposals is None else {
             p.name: float(v) for phase, params in CLIMB_PARAMETERS.items()
@@ -141,6 +148,8 @@ def report(result: ClimbTestResult, out_dir: Path | str) -> dict[str, Any]:
     config, records, traces = result.config, result.records, result.traces
     folder = start_run(out_dir, config, result.seed)
     (folder / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    if not records:  # stopped by Ctrl-C in the first trial
+        return finish_run(folder, dict(result.metrics), None, [])
     shown = next((i for i, r in enumerate(records) if r["climbed"]), 0)
     edge, height = config.step_distance, config.step_height
     title = f"trial {shown}: {'climbed' if records[shown]['climbed'] else 'did not climb'}"

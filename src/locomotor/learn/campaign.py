@@ -30,6 +30,7 @@ import numpy as np
 
 from locomotor.learn.climb_trial import ClimbTrial, TrialResult
 from locomotor.learn.climbing import ClimbPhase
+from locomotor.sim.loop import keep_interrupted
 
 __all__ = ["CampaignSummary", "LogContents", "best_climb", "read_log", "read_log_contents",
            "run_campaign"]
@@ -175,7 +176,14 @@ def run_campaign(trial: ClimbTrial, n_trials: int, seed: int, log_path: Path | N
         for index in range(len(trials), n_trials):
             rng = np.random.default_rng(children[index])
             offset = float(rng.uniform(-start_spread, start_spread))
-            result = trial.run(rng, start_offset=offset, on_step=on_step)
+            try:
+                result = trial.run(rng, start_offset=offset, on_step=on_step)
+            except KeyboardInterrupt:
+                # Inside keep_on_interrupt the trials done so far stay the campaign's (and
+                # its log's, which resumes with the one stopped); outside it, stop at once.
+                if not keep_interrupted(trial.loop.data.time):
+                    raise
+                break
             record = trial_record(index, offset, result)
             if log is not None:  # each trial on disk as it ends: a kill loses none
                 log.write(json.dumps(record) + "\n")

@@ -121,6 +121,23 @@ def interrupted() -> bool:
     return interruption is not None and interruption.time is not None
 
 
+def keep_interrupted(at: float) -> bool:
+    """Note a Ctrl-C caught at simulation time ``at`` by a job that keeps what it has.
+
+    For a job that steps the loop itself (:meth:`ClosedLoop.step` raises
+    ``KeyboardInterrupt`` as usual), such as a campaign of trials: inside
+    :func:`keep_on_interrupt` the interruption is noted, as :meth:`ClosedLoop.run` notes
+    its own, and True says that the job may stop and write what it has; outside it, False
+    says that the caller should raise again.
+    """
+    interruption = _INTERRUPTION.get()
+    if interruption is None:
+        return False
+    if interruption.time is None:
+        interruption.time = float(at)
+    return True
+
+
 def check_duration(duration: float, rates: Rates) -> None:
     """Refuse a duration that does not hold one recording interval.
 
