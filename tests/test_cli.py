@@ -551,9 +551,12 @@ def test_ctrl_c_in_a_campaign_keeps_and_measures_the_trials_done(tmp_path, exper
 
 
 def test_ctrl_c_in_walknet_compare_keeps_and_measures_the_arms_that_walked(tmp_path):
+    # Stopped once the first arm has walked a second (a first run compiles before that).
     _, progress, rest, code = interrupt_once_simulating(
         tmp_path, "walknet-compare-v1", "--out", "run", "--set", "duration=300",
-        "--set", "warmup_s=0.5")
+        "--set", "warmup_s=0.5", marker=lambda line: (
+            match := re.search(r": ([0-9.]+) / 1200.0 s simulated", line)) is not None
+        and float(match.group(1)) >= 1.0)
     assert "/ 1200.0 s simulated" in progress  # four arms of 300 s, one after the other
     assert_one_interrupted_line(rest, code, "walknet-compare-v1")
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
@@ -794,7 +797,8 @@ def test_a_compilation_announced_under_a_bar_gets_a_line_of_its_own():
         bar.close()
     announced = [line for line in screen if "compiling the kernels of" in line]
     assert len(announced) == 1 and announced[0].startswith("locomotor: compiling"), screen
-    assert announced[0].endswith("later runs load them from the disk cache)..."), screen
+    # The whole announcement on its line (the first of a process also says why it happens).
+    assert announced[0].endswith("..."), screen
     assert screen[-1] == "walking 4/10", screen  # the bar, below the line, not overwritten
 
 

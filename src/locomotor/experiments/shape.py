@@ -132,4 +132,5 @@ def run_of(
         """
         return report(evaluate(config, options.seed), options.out_dir)
 
+    run.__module__ = evaluate.__module__  # the experiment's own, as its entry point names it
     return run
