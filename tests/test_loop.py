@@ -743,3 +743,22 @@ def test_a_fixed_base_loop_steps_the_joint_as_bare_mujoco_does():
         joint_loop(model, rates, ("slide",), Units(), Sine())
     with pytest.raises(ValueError, match=r"joints: 'knee': expected a joint with an actuator"):
         joint_loop(model, rates, ("knee",), Units(), Sine())
+
+
+def test_a_signal_is_read_by_its_name_not_its_column():
+    from locomotor.sim.recorder import Recording
+
+    n = 4
+    signals = np.arange(n * 5, dtype=float).reshape(n, 5)
+    recording = Recording(
+        time=np.arange(n) * 0.01, joint_pos=np.zeros((n, 2)), joint_vel=np.zeros((n, 2)),
+        joint_cmd=np.zeros((n, 2)), foot_force=np.zeros((n, 2)),
+        foot_contact=np.zeros((n, 2), bool), foot_clearance=np.zeros((n, 2)),
+        body_pos=np.zeros((n, 3)), body_quat=np.zeros((n, 4)), signals=signals,
+        joint_names=("L_hip", "R_hip"), leg_names=("L", "R"),
+        signal_names=("R_load", "engagement", "L_load", "L_strain", "R_strain"))
+    np.testing.assert_array_equal(recording.signal("load"), signals[:, [2, 0]])  # leg order
+    np.testing.assert_array_equal(recording.signal("engagement"), signals[:, 1])
+    np.testing.assert_array_equal(recording.signal("strain"), signals[:, [3, 4]])
+    with pytest.raises(KeyError, match="signal 'speed': the recording has R_load, engagement"):
+        recording.signal("speed")

@@ -466,7 +466,7 @@ def simulate(prepared: PreparedRun, protocol: str) -> JointTrace:
         raise KeyboardInterrupt
     rec = result.recording
     # Sample k is the state at the start of step k: the state after step k is sample k + 1.
-    commanded, goal, engagement = rec.signals[:-1].T
+    commanded, goal, engagement = (rec.signal(name)[:-1] for name in EngagedServo.signal_names)
     return JointTrace(
         protocol=protocol,
         time_s=np.arange(1, n_steps + 1) * dt,

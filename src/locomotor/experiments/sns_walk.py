@@ -119,8 +119,8 @@ def leg_patterns(prepared: PreparedSnsWalk, result: RunResult) -> dict[str, Any]
     """
     rec, config = result.recording, prepared.config
     keep = rec.time >= config.warmup_s
-    stance = rec.signals[keep, :6] > 0.5
-    load = rec.signals[keep, 6:12]
+    stance = rec.signal("stance")[keep] > 0.5
+    load = rec.signal("load")[keep]
     fti = rec.joint_pos[keep][:, 2::3]
     window = max(1, round(0.1 / config.rates.record_dt))
     contact = debounce_contacts(rec.foot_contact, window)[keep]
@@ -193,7 +193,7 @@ def _measured_metrics(prepared: PreparedSnsWalk, result: RunResult) -> dict[str,
     keep = rec.time >= config.warmup_s
     heading = heading_series(rec.body_quat[keep])
     span = float(rec.time[keep][-1] - rec.time[keep][0])
-    stance = rec.signals[keep, :6] > 0.5
+    stance = rec.signal("stance")[keep] > 0.5
     periods = []
     for leg in range(6):
         onsets = np.flatnonzero(np.diff(stance[:, leg].astype(np.int8)) == 1)
@@ -245,7 +245,7 @@ def write_plots(prepared: PreparedSnsWalk, result: RunResult, out_dir: Path) -> 
     figure.tight_layout()
     figure.savefig(out_dir / "joint_traces.png", dpi=90)
     plt.close(figure)
-    plot_load_and_strain(t, rec.signals[last, 6:12], rec.signals[last, 12:18], LEG_NAMES,
+    plot_load_and_strain(t, rec.signal("load")[last], rec.signal("strain")[last], LEG_NAMES,
                          path=out_dir / "load_and_strain.png")
     return ["stepping_diagram.png", "com_path.png", "joint_traces.png", "load_and_strain.png"]
 

@@ -52,6 +52,25 @@ class Recording:
     def __len__(self) -> int:
         return len(self.time)
 
+    def signal(self, name: str) -> np.ndarray:
+        """A controller signal by its name, not its column.
+
+        Args:
+            name: A column's name (``"engagement"``), giving that column, (T,); or the name
+                a per-leg signal has after its leg's (``"load"`` for ``L1_load`` ...),
+                giving every leg's column in ``leg_names`` order, (T, n_legs).
+
+        Raises:
+            KeyError: No such signal; the message lists the recording's signals.
+        """
+        columns = {column: index for index, column in enumerate(self.signal_names)}
+        if name in columns:
+            return self.signals[:, columns[name]]
+        per_leg = [columns.get(f"{leg}_{name}") for leg in self.leg_names]
+        if per_leg and None not in per_leg:
+            return self.signals[:, per_leg]
+        raise KeyError(f"signal {name!r}: the recording has {', '.join(self.signal_names)}")
+
     def save(self, path: str) -> None:
         """Write every series and the column names to one ``.npz`` file."""
         arrays = {name: getattr(self, name) for name in self.ARRAYS}
