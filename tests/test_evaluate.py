@@ -21,6 +21,7 @@ import pytest
 
 from locomotor.experiments.config import apply_overrides
 from locomotor.experiments.registry import RunOptions, get, specs
+from locomotor.metrics import Metrics
 
 RECORDED = json.loads((Path(__file__).parent / "data" / "metrics_seed0_short.json")
                       .read_text())["experiments"]
@@ -66,7 +67,7 @@ def hook(event, args):
 sys.addaudithook(hook)
 result = module.evaluate(config, 0)
 print(json.dumps({"writes": writes, "files": os.listdir("."),
-                  "metrics": sorted(result.metrics)}))
+                  "metrics": sorted(getattr(result.metrics, "as_dict", lambda: result.metrics)())}))
 """
 
 
@@ -99,8 +100,10 @@ def test_run_is_evaluate_then_report(experiment_id, tmp_path):
     assert list(tmp_path.iterdir()) == []
     reported = module.report(evaluated, tmp_path / "report")
     ran = module.run(config, RunOptions(out_dir=tmp_path / "run", seed=3, progress=False))
-    for key in set(evaluated.metrics) - TIMING:
-        assert reported[key] == evaluated.metrics[key], key
+    measured = evaluated.metrics
+    measured = measured.as_dict() if isinstance(measured, Metrics) else measured
+    for key in set(measured) - TIMING:
+        assert reported[key] == measured[key], key
     for key in set(ran) - TIMING:  # what run returns (walknet-compare's leaves the arms out)
         assert ran[key] == reported[key], key
     written = sorted(path.name for path in (tmp_path / "report").iterdir())

@@ -21,6 +21,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         "tetrapod or wave gait)",
         config="locomotor.experiments.hexapod_cpg:HexapodCpgConfig",
         run="locomotor.experiments.hexapod_cpg:run",
+        evaluate="locomotor.experiments.hexapod_cpg:evaluate",
         outputs=(*_WALK, "joint_traces.png", "com_path.png", "attitude.png"),
     ),
     ExperimentSpec(
@@ -28,6 +29,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         description="The unadapted CPG walker facing a single step (default 0.9 mm for the fly)",
         config="locomotor.experiments.hexapod_cpg:HexapodCpgStepConfig",
         run="locomotor.experiments.hexapod_cpg:run",
+        evaluate="locomotor.experiments.hexapod_cpg:evaluate",
         outputs=(*_WALK, "joint_traces.png", "com_path.png", "attitude.png"),
     ),
     ExperimentSpec(
@@ -35,6 +37,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         description="Mushroom-body reservoir: LMS read-outs of Arena 2017 figs. 3 and 4",
         config="locomotor.experiments.mb_readout:MbReadoutConfig",
         run="locomotor.experiments.mb_readout:run",
+        evaluate="locomotor.experiments.mb_readout:evaluate",
         outputs=(*_RUN, "readout_fig3.npz", "readout_fig4.npz", "windows.npz",
                  "mse.png", "target_vs_output.png", "raster.png", "interpolation.png"),
     ),
@@ -44,6 +47,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         "networks, coordination rules and attitude control switchable",
         config="locomotor.experiments.walknet:WalknetConfig",
         run="locomotor.experiments.walknet:run",
+        evaluate="locomotor.experiments.walknet:evaluate",
         outputs=(*_WALK, "events.json", "attitude.png", "leg_phases.png"),
     ),
     ExperimentSpec(
@@ -52,6 +56,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         "vs on over uneven terrain (same start and seed)",
         config="locomotor.experiments.walknet_compare:WalknetCompareConfig",
         run="locomotor.experiments.walknet_compare:run",
+        evaluate="locomotor.experiments.walknet_compare:evaluate",
         outputs=(*_RUN, *(f"{arm}_events.json" for arm in _WALKNET_COMPARE_ARMS),
                  "rules_comparison.png", "attitude_comparison.png"),
     ),
@@ -61,6 +66,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         "of increasing loading rate; peak encodes the rate, constant load adapts away",
         config="locomotor.experiments.sns_strain_filter:SnsStrainFilterConfig",
         run="locomotor.experiments.sns_strain_filter:run",
+        evaluate="locomotor.experiments.sns_strain_filter:evaluate",
         outputs=(*_RUN, "traces.npz", "strain_responses.png", "peak_vs_loading_rate.png"),
     ),
     ExperimentSpec(
@@ -70,6 +76,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         "selectivity measured on 15 s of walking",
         config="locomotor.experiments.sns_proprioception:SnsProprioceptionConfig",
         run="locomotor.experiments.sns_proprioception:run",
+        evaluate="locomotor.experiments.sns_proprioception:evaluate",
         outputs=(*_RUN, "traces.npz", "proprioception.png"),
     ),
     ExperimentSpec(
@@ -78,6 +85,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         "brief, sparse and tonic flex commands (paper fig. 5)",
         config="locomotor.experiments.sns_joint:SnsJointConfig",
         run="locomotor.experiments.sns_joint:run",
+        evaluate="locomotor.experiments.sns_joint:evaluate",
         outputs=(*_RUN, "traces.npz", "joint_response.png", "joint_response_commands.png"),
     ),
     ExperimentSpec(
@@ -86,6 +94,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         "translation / rotation commands; speed, period, TCS, per-leg FTi and load patterns",
         config="locomotor.experiments.sns_walk:SnsWalkConfig",
         run="locomotor.experiments.sns_walk:run",
+        evaluate="locomotor.experiments.sns_walk:evaluate",
         outputs=(*_WALK, "wiring.txt", "com_path.png", "joint_traces.png",
                  "load_and_strain.png"),
     ),
@@ -95,6 +104,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         "over a campaign of trials on one step, logged and resumable",
         config="locomotor.experiments.climb_learn:ClimbLearnConfig",
         run="locomotor.experiments.climb_learn:run",
+        evaluate="locomotor.experiments.climb_learn:evaluate",
         outputs=(*_RUN, "trials.jsonl", "reward_distribution.png", "best_profiles.png",
                  "memory/memory.json", "memory/readout.npz"),
         resumes_from="trials.jsonl",
@@ -105,6 +115,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         "(memory=none): randomised trials, success rate, COM and leg-tip trajectories",
         config="locomotor.experiments.climb_test:ClimbTestConfig",
         run="locomotor.experiments.climb_test:run",
+        evaluate="locomotor.experiments.climb_test:evaluate",
         outputs=_CLIMB,
     ),
     ExperimentSpec(
@@ -113,6 +124,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         "(memory=DIR): randomised trials, stairs climbed, trajectories",
         config="locomotor.experiments.climb_stairs:ClimbStairsConfig",
         run="locomotor.experiments.climb_stairs:run",
+        evaluate="locomotor.experiments.climb_stairs:evaluate",
         outputs=_CLIMB,
     ),
 )

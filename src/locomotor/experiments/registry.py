@@ -69,6 +69,9 @@ class Experiment:
             :func:`~locomotor.experiments.output.start_run` makes the run's folder;
             anything raised after that is a failure of the run, not of its input.
         outputs: What its record declares (:attr:`ExperimentSpec.outputs`).
+        evaluate: Its pure ``evaluate(config, seed)`` (see
+            :attr:`ExperimentSpec.evaluate`), or None.
+        metrics: Its metrics class (see :attr:`ExperimentSpec.metrics`), or None.
         resumes_from: What its record declares (:attr:`ExperimentSpec.resumes_from`).
     """
 
@@ -78,6 +81,8 @@ class Experiment:
     run: Callable[[Any, RunOptions], dict[str, Any]]
     outputs: tuple[str, ...] = DEFAULT_OUTPUTS
     resumes_from: str | None = None
+    evaluate: Callable[[Any, int], Any] | None = None
+    metrics: type | None = None
 
 
 class EntryPointError(ImportError):
@@ -146,6 +151,8 @@ def get(experiment_id: str) -> Experiment:
             run=_load(spec, "run"),
             outputs=spec.outputs,
             resumes_from=spec.resumes_from,
+            evaluate=_load(spec, "evaluate") if spec.evaluate else None,
+            metrics=_load(spec, "metrics") if spec.metrics else None,
         )
     return _LOADED[experiment_id]
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
+from locomotor.metrics import Metrics
 
 if TYPE_CHECKING:  # annotations only: an experiment without a body imports no physics
     from locomotor.sim.loop import ClosedLoop, RunResult
@@ -54,17 +55,17 @@ class WalkResult:
 
     prepared: Any
     run: RunResult
-    metrics: dict[str, Any]
+    metrics: Metrics | dict[str, Any]
     seed: int
 
 
-Metrics = Callable[[Any, "RunResult"], dict[str, Any]]
+Measure = Callable[[Any, "RunResult"], "Metrics | dict[str, Any]"]
 
 
 def simulate_walk(
     prepared: PreparedWalk,
     seed: int,
-    metrics: Metrics,
+    metrics: Measure,
     progress: Callable[[int], None] | None = None,
     on_sample: Callable[[Any], None] | None = None,
 ) -> WalkResult:
@@ -110,10 +111,15 @@ def run_walk(
     return report(result, options.out_dir, video, notes)
 
 
-def write_metrics(out_dir: Path, metrics: dict[str, Any]) -> dict[str, Any]:
-    """Write ``metrics.json`` (sorted keys, strict JSON as the metrics are); the metrics."""
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    return metrics
+def write_metrics(out_dir: Path, metrics: Metrics | dict[str, Any]) -> dict[str, Any]:
+    """Write ``metrics.json`` (sorted keys, strict JSON as the metrics are).
+
+    Returns:
+        The metrics as ``metrics.json`` holds them (:meth:`Metrics.as_dict`).
+    """
+    plain = metrics.as_dict() if isinstance(metrics, Metrics) else metrics
+    (out_dir / "metrics.json").write_text(json.dumps(plain, indent=2, sort_keys=True) + "\n")
+    return plain
 
 
 def run_of(

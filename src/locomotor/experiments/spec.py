@@ -32,6 +32,11 @@ class ExperimentSpec:
             given).
         run: Entry point of its run function, ``"package.module:function"``: see
             :attr:`locomotor.experiments.registry.Experiment.run`.
+        evaluate: Entry point of its pure ``evaluate(config, seed)``, which builds,
+            simulates and measures in memory and writes nothing; None for an experiment
+            without one (a study can vary only an experiment that has one).
+        metrics: Entry point of its :class:`~locomotor.metrics.Metrics` class, which
+            declares the metric keys before any run; None for an experiment without one.
         outputs: Every file a run may write, as paths relative to its folder
             (``fnmatch`` patterns allowed); ``--overwrite`` removes only these.
         resumes_from: For an experiment that resumes, the log it continues from when run
@@ -43,6 +48,8 @@ class ExperimentSpec:
     description: str
     config: str
     run: str
+    evaluate: str | None = None
+    metrics: str | None = None
     outputs: tuple[str, ...] = DEFAULT_OUTPUTS
     resumes_from: str | None = None
 
@@ -51,8 +58,10 @@ class ExperimentSpec:
         # and not only when someone first runs the experiment.
         if not isinstance(self.id, str) or not self.id:
             raise ValueError(f"experiment id = {self.id!r}: expected a non-empty string")
-        for field_name in ("config", "run"):
+        for field_name in ("config", "run", "evaluate", "metrics"):
             value = getattr(self, field_name)
+            if value is None and field_name in ("evaluate", "metrics"):
+                continue
             if not isinstance(value, str) or not _ENTRY_POINT.fullmatch(value):
                 raise ValueError(
                     f"experiment {self.id!r}: {field_name} = {value!r}: expected an entry "
@@ -62,4 +71,5 @@ class ExperimentSpec:
     @property
     def modules(self) -> frozenset[str]:
         """The modules its entry points name (what fetching the experiment imports)."""
-        return frozenset(entry.partition(":")[0] for entry in (self.config, self.run))
+        entries = (self.config, self.run, self.evaluate, self.metrics)
+        return frozenset(entry.partition(":")[0] for entry in entries if entry is not None)
