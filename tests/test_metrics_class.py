@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from dataclasses import FrozenInstanceError, dataclass
 
+import numpy as np
 import pytest
 
 from locomotor.metrics import Metrics, metric
@@ -47,6 +48,14 @@ def test_the_json_object_has_one_key_a_field_and_leaves_out_only_omit_none_keys(
     json.dumps(plain, allow_nan=False)  # plain JSON, no dataclass left inside
     with_note = ToyMetrics(0.25, {}, {}, note="pushed").as_dict()
     assert with_note["note"] == "pushed"
+
+
+def test_the_json_object_is_strict_json_whatever_numbers_were_measured():
+    measured = ToyMetrics(float("nan"), {"L1": np.float32(0.5)}, {}, best=np.inf)
+    assert measured.as_dict() == {"speed_m_s": None, "duty_factor": {"L1": 0.5}, "arms": {},
+                                  "best": None}
+    assert type(measured.as_dict()["duty_factor"]["L1"]) is float
+    assert np.isnan(measured.value("speed_m_s"))  # in memory the measurement stays NaN
 
 
 def test_a_value_is_read_by_its_dotted_key():

@@ -25,6 +25,8 @@ per arm: the keys are known only once measured) and nested :class:`Metrics`.
 from __future__ import annotations
 
 import dataclasses
+import enum
+import math
 import typing
 from collections.abc import Mapping
 from typing import Any, Literal
@@ -105,7 +107,11 @@ class Metrics:
     """Base of every experiment's metrics: a frozen dataclass of measured values."""
 
     def as_dict(self) -> dict[str, Any]:
-        """The JSON object of ``metrics.json``: one key a field, nested metrics as objects."""
+        """The JSON object of ``metrics.json``: one key a field, nested metrics as objects.
+
+        Numpy values become plain numbers and lists, enums their values, and NaN or an
+        infinity None, so that the JSON is strict.
+        """
         out: dict[str, Any] = {}
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
@@ -141,12 +147,19 @@ class Metrics:
 
 
 def _plain(value: Any) -> Any:
+    """Strict JSON types: NaN and infinities become None (JSON has neither)."""
     if isinstance(value, Metrics):
         return value.as_dict()
     if isinstance(value, Mapping):
-        return {key: _plain(item) for key, item in value.items()}
+        return {str(key): _plain(item) for key, item in value.items()}
     if isinstance(value, list | tuple):
         return [_plain(item) for item in value]
+    if isinstance(value, enum.Enum):
+        return value.value
+    if hasattr(value, "tolist") and callable(value.tolist):  # numpy scalars and arrays
+        return _plain(value.tolist())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     return value
 
 
