@@ -32,7 +32,7 @@ def test_stepping_diagram_draws_one_bar_set_per_leg(tmp_path):
     contacts = tripod(1020)
     contacts[:, 5] = True  # R3 never swings: still gets its (empty) bar set
     path = tmp_path / "steps.png"
-    figure = plot_stepping_diagram(contacts, DT, path=path)
+    figure = plot_stepping_diagram(contacts, DT, ("L1", "L2", "L3", "R1", "R2", "R3"), path=path)
     assert_png(path)
     (axes,) = figure.axes
     assert len(axes.collections) == 6
@@ -165,7 +165,7 @@ def test_cpg_walker_stepping_diagram_reads_the_last_cycles_times(tmp_path, monke
     monkeypatch.setattr(plots, "plot_stepping_diagram",
                         lambda *a, **k: drawn.append(original(*a, **k)) or drawn[-1])
     config = hexapod_cpg.HexapodCpgConfig(duration=2.0).resolved()
-    hexapod_cpg.write_plots(SimpleNamespace(config=config), SimpleNamespace(recording=rec),
+    hexapod_cpg.write_plots(SimpleNamespace(resolved=config), SimpleNamespace(recording=rec),
                             tmp_path)
     (figure,) = drawn
     assert figure.axes[0].get_xlim() == pytest.approx((1.002, 2.002))

@@ -5,7 +5,6 @@ The gait metrics are re-exported here; import the plotting functions from
 """
 
 from locomotor.analysis.gait import (
-    HEXAPOD_LEG_NAMES,
     HEXAPOD_TRIPODS,
     LegPhaseErrors,
     attitude_summary,
@@ -36,7 +35,6 @@ from locomotor.analysis.gait import (
 )
 
 __all__ = [
-    "HEXAPOD_LEG_NAMES",
     "HEXAPOD_TRIPODS",
     "LegPhaseErrors",
     "attitude_summary",

@@ -21,16 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from locomotor.bodies.legs import LEG_NAMES, TRIPODS
-
-HEXAPOD_LEG_NAMES = LEG_NAMES
-"""Hexapod leg order: left front, middle, hind, then right front, middle, hind."""
+from locomotor.bodies.legs import TRIPODS
 
 HEXAPOD_TRIPODS = TRIPODS
-"""The two hexapod tripods {L1, R2, L3} and {R1, L2, R3} as leg indices."""
+"""The two hexapod tripods {L1, R2, L3} and {R1, L2, R3} as leg indices (legs in the
+hexapod's order L1, L2, L3, R1, R2, R3): the default TCS groups of a six-legged recording."""
 
 __all__ = [
-    "HEXAPOD_LEG_NAMES",
     "HEXAPOD_TRIPODS",
     "LegPhaseErrors",
     "attitude_summary",
@@ -123,8 +120,17 @@ def _validate_leg_index(index: int, n_legs: int, name: str) -> int:
     return int(index)
 
 
-def _validate_groups(groups: Sequence[Sequence[int]], n_legs: int) -> list[list[int]]:
-    """Return leg groups as lists of valid, distinct indices, or raise ValueError."""
+def _validate_groups(groups: Sequence[Sequence[int]] | None, n_legs: int) -> list[list[int]]:
+    """Return leg groups as lists of valid, distinct indices, or raise ValueError.
+
+    None stands for the hexapod tripods, which only a six-legged recording has.
+    """
+    if groups is None:
+        if n_legs != sum(len(group) for group in TRIPODS):
+            raise ValueError(f"groups = None: the default groups are a hexapod's tripods, "
+                             f"expected 6 legs, got {n_legs}; pass this body's leg groups "
+                             "(e.g. a trot's diagonal pairs)")
+        groups = HEXAPOD_TRIPODS
     try:
         checked = [list(group) for group in groups]
     except TypeError as error:
@@ -523,7 +529,7 @@ def _signed_touchdown_errors(
 
 
 def tcs_episodes(
-    contacts: np.ndarray, dt: float, groups: Sequence[Sequence[int]] = HEXAPOD_TRIPODS
+    contacts: np.ndarray, dt: float, groups: Sequence[Sequence[int]] | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return the tripod coordination strength of every swing episode, in time order.
 
@@ -533,7 +539,8 @@ def tcs_episodes(
     Args:
         contacts: Bool array ``(T, n_legs)``, True = stance.
         dt: Sample interval in seconds (scales the episode times only).
-        groups: Leg-index groups, at least two legs each; defaults to the hexapod tripods.
+        groups: Leg-index groups, at least two legs each; None: the hexapod tripods (six
+            legs only).
 
     Returns:
         ``(times, values)``: episode start times in seconds and TCS values in ``[0, 1]``,
@@ -547,7 +554,7 @@ def tcs_episodes(
 
 
 def tcs_episode_records(
-    contacts: np.ndarray, dt: float, groups: Sequence[Sequence[int]] = HEXAPOD_TRIPODS
+    contacts: np.ndarray, dt: float, groups: Sequence[Sequence[int]] | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Return every TCS episode: start time, value, and whether a leg failed to swing.
 
@@ -579,7 +586,8 @@ def tcs_episode_records(
     Args:
         contacts: Bool array ``(T, n_legs)``, True = stance.
         dt: Sample interval in seconds (scales the episode times only).
-        groups: Leg-index groups, at least two legs each; defaults to the hexapod tripods.
+        groups: Leg-index groups, at least two legs each; None: the hexapod tripods (six
+            legs only).
             For a quadruped trot use e.g. the diagonal pairs.
 
     Returns:
@@ -678,7 +686,7 @@ def _episode_tcs(onsets: np.ndarray, offsets: np.ndarray) -> float:
 
 
 def tripod_coordination_strength(
-    contacts: np.ndarray, dt: float, groups: Sequence[Sequence[int]] = HEXAPOD_TRIPODS
+    contacts: np.ndarray, dt: float, groups: Sequence[Sequence[int]] | None = None
 ) -> float:
     """Return the mean tripod coordination strength (TCS) over all episodes of all groups.
 
@@ -689,7 +697,8 @@ def tripod_coordination_strength(
     Args:
         contacts: Bool array ``(T, n_legs)``, True = stance.
         dt: Sample interval in seconds.
-        groups: Leg-index groups; defaults to the hexapod tripods ``((0, 4, 2), (3, 1, 5))``.
+        groups: Leg-index groups; None: the hexapod tripods ``((0, 4, 2), (3, 1, 5))`` (six
+            legs only).
 
     Returns:
         Mean TCS in ``[0, 1]``, or NaN when there is no episode at all (no grouped leg
@@ -703,14 +712,14 @@ def tripod_coordination_strength(
 
 
 def tcs_summary(
-    contacts: np.ndarray, dt: float, groups: Sequence[Sequence[int]] = HEXAPOD_TRIPODS
+    contacts: np.ndarray, dt: float, groups: Sequence[Sequence[int]] | None = None
 ) -> dict[str, float | int]:
     """Return the mean TCS with the number of episodes behind it.
 
     Args:
         contacts: Bool array ``(T, n_legs)``, True = stance.
         dt: Sample interval in seconds.
-        groups: Leg-index groups; defaults to the hexapod tripods.
+        groups: Leg-index groups; None: the hexapod tripods (six legs only).
 
     Returns:
         ``{"tcs": mean TCS (NaN without episodes), "tcs_episodes": number of episodes,
@@ -988,7 +997,7 @@ def gait_summary(
     warmup_s: float = 0.0,
     min_height: float | None = None,
     max_tilt_deg: float = 60.0,
-    groups: Sequence[Sequence[int]] = HEXAPOD_TRIPODS,
+    groups: Sequence[Sequence[int]] | None = None,
     reference: int = 0,
     min_run_s: float = 0.0,
     expected_phases: Sequence[float] | None = None,
@@ -1007,7 +1016,7 @@ def gait_summary(
         warmup_s: Seconds to discard from the start.
         min_height: Fall height threshold in metres; None counts falls by tilt only.
         max_tilt_deg: Fall tilt threshold in degrees.
-        groups: Leg groups for the TCS; defaults to the hexapod tripods.
+        groups: Leg groups for the TCS; None: the hexapod tripods (six legs only).
         reference: Reference leg for the phases.
         min_run_s: Stance and swing runs shorter than this are contact chatter
             and are removed before the gait metrics (see :func:`debounce_contacts`).

@@ -14,7 +14,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from locomotor.analysis.gait import HEXAPOD_LEG_NAMES, validate_contacts, validate_positive
+from locomotor.analysis.gait import validate_contacts, validate_positive
 
 __all__ = [
     "plot_attitude",
@@ -51,9 +51,9 @@ def _swing_runs(contact: np.ndarray) -> list[tuple[int, int]]:
     return [(int(start), int(end - start)) for start, end in zip(starts, ends, strict=True)]
 
 
-def _default_leg_names(n_legs: int) -> tuple[str, ...]:
-    """Hexapod names for six legs, generic numbered names otherwise."""
-    return HEXAPOD_LEG_NAMES if n_legs == 6 else tuple(f"leg {i}" for i in range(n_legs))
+def _numbered_leg_names(n_legs: int) -> tuple[str, ...]:
+    """Labels for legs whose names were not given: ``leg 0``, ``leg 1``..."""
+    return tuple(f"leg {i}" for i in range(n_legs))
 
 
 def plot_stepping_diagram(
@@ -75,7 +75,8 @@ def plot_stepping_diagram(
     Args:
         contacts: Bool array ``(T, n_legs)``, True = stance.
         dt: Sample interval in seconds.
-        leg_names: One label per leg; defaults to ``L1..R3`` for six legs.
+        leg_names: One label per leg, in the columns' order: the body's leg names (a
+            recording's ``leg_names``); ``leg 0``, ``leg 1``... when None.
         ax: Axes to draw into (e.g. one of two side-by-side panels); a new figure if None.
         title: Optional axes title.
         path: If given, the figure is saved there.
@@ -91,7 +92,7 @@ def plot_stepping_diagram(
     table = validate_contacts(contacts)
     step = validate_positive(dt, "dt")
     n_legs = table.shape[1]
-    names = _default_leg_names(n_legs) if leg_names is None else tuple(leg_names)
+    names = _numbered_leg_names(n_legs) if leg_names is None else tuple(leg_names)
     if len(names) != n_legs:
         raise ValueError(f"leg_names must have {n_legs} entries (one per leg), got {len(names)}")
     axes = _axes_or_new(ax, figsize=(8.0, 0.4 * n_legs + 1.0))
@@ -123,6 +124,8 @@ def plot_joint_traces(
     reference: np.ndarray | None = None,
     *,
     ncols: int | None = None,
+    spans: Sequence[tuple[str, float, float]] = (),
+    title: str | None = None,
     path: str | PathLike[str] | None = None,
 ) -> Figure:
     """Plot joint angles in degrees, one panel per joint, with optional dashed references.
@@ -137,6 +140,9 @@ def plot_joint_traces(
         reference: Optional reference (target) angles in radians, same shape as ``angles``,
             drawn dashed.
         ncols: Panels per row; defaults to ``min(3, n_joints)``.
+        spans: Time intervals ``(label, start, end)`` shaded in every panel (e.g. the
+            phases of a climb), each in its own colour, labelled in the first panel.
+        title: Optional title above the panels.
         path: If given, the figure is saved there.
 
     Returns:
@@ -161,12 +167,17 @@ def plot_joint_traces(
         axes.plot(t, np.degrees(measured[:, joint]), color="C0", label="measured")
         if target is not None:
             axes.plot(t, np.degrees(target[:, joint]), "--", color="C1", label="reference")
+        for number, (label, start, end) in enumerate(spans):
+            axes.axvspan(start, end, color=f"C{number + 2}", alpha=0.15,
+                         label=label if joint == 0 else None)
         axes.set_title(joint_names[joint], fontsize="small")
         axes.set_ylabel("deg")
     for axes in grid[-1]:
         axes.set_xlabel("time (s)")
-    if target is not None:
+    if target is not None or spans:
         grid.flat[0].legend(fontsize="x-small")
+    if title is not None:
+        figure.suptitle(title)
     return _save(figure, path)
 
 

@@ -21,7 +21,9 @@ Conventions every body keeps (the readers rely on them):
 from __future__ import annotations
 
 import abc
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 from locomotor.bodies.mjcf import MjcfFragment, Units
 
@@ -58,10 +60,12 @@ class LegSpec:
 class LeggedBody(abc.ABC):
     """A legged body as :mod:`locomotor.sim` builds and reads it.
 
-    Concrete bodies are frozen dataclasses that provide the attributes below as fields and
-    implement the abstract members; the rest is derived here.
+    Concrete bodies are frozen dataclasses that provide the attributes below as fields (and
+    ``ROOT`` as a class constant) and implement the abstract members; the rest is derived
+    here.
 
     Attributes:
+        ROOT: Name of the root body (a class constant).
         name: Preset name, used in reports.
         units: Model units the MJCF is written in.
         physics_dt: Recommended physics step, s.
@@ -80,15 +84,21 @@ class LeggedBody(abc.ABC):
     standing_height: float
     body_length: float
 
-    @property
-    @abc.abstractmethod
-    def root_body(self) -> str:
-        """Name of the root body (the trunk, thorax...)."""
+    ROOT: ClassVar[str]
 
     @property
-    @abc.abstractmethod
+    def root_body(self) -> str:
+        """Name of the root body: the class's ``ROOT``."""
+        return self.ROOT
+
+    @property
     def root_joints(self) -> tuple[str, ...]:
-        """Joints between the world and the root: one free joint, or slides and hinges."""
+        """Joints between the world and the root: one free joint, or slides and hinges.
+
+        By default the root's free joint, ``{root_body}_root``; a body on a boom or in a
+        plane names its slides and hinges instead.
+        """
+        return (f"{self.root_body}_root",)
 
     @property
     @abc.abstractmethod
@@ -141,9 +151,12 @@ class LeggedBody(abc.ABC):
         """Refuse a body whose names collide.
 
         Raises:
-            ValueError: The body has no leg, two legs share a name, or two legs a joint.
+            ValueError: The body names no root, has no leg, or two legs share a name or a
+                joint.
         """
         what = f"{type(self).__name__}({self.name!r})"
+        if not getattr(type(self), "ROOT", ""):
+            raise ValueError(f"{what}.ROOT: not set; expected the root body's name")
         if not self.leg_specs:
             raise ValueError(f"{what}.leg_specs = (): expected one or more legs")
         _check_unique(f"{what}.leg_names", self.leg_names)
@@ -154,3 +167,21 @@ def _check_unique(what: str, names: tuple[str, ...]) -> None:
     repeated = sorted({name for name in names if names.count(name) > 1})
     if repeated:
         raise ValueError(f"{what}: {repeated} named more than once: expected unique names")
+
+
+def require_leg_count(leg_names: Sequence[str], count: int, what: str, why: str) -> None:
+    """Refuse legs of another count, for code written for one body plan (a hexapod's rules).
+
+    Args:
+        leg_names: The body's (or a recording's) leg names, in order.
+        count: The number of legs the code is written for.
+        what: The code that refuses, named in the message.
+        why: What ties it to that count, for the message.
+
+    Raises:
+        ValueError: ``leg_names`` holds another number of legs.
+    """
+    if len(leg_names) != count:
+        legs = f"{len(leg_names)} leg{'' if len(leg_names) == 1 else 's'}"
+        raise ValueError(f"{what}: a body with {legs} ({', '.join(leg_names)}): "
+                         f"expected {count} legs ({why})")

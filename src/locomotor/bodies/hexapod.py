@@ -132,6 +132,8 @@ class HexapodSpec(LeggedBody):
             would call that stance too.
     """
 
+    ROOT = _ROOT
+
     name: str
     body_length: float
     body_radius: float
@@ -181,16 +183,6 @@ class HexapodSpec(LeggedBody):
             _solve_tibia_angle(self, leg, _LEG_TYPES[index])
 
     @property
-    def root_body(self) -> str:
-        """The thorax."""
-        return _ROOT
-
-    @property
-    def root_joints(self) -> tuple[str, ...]:
-        """The thorax's free joint."""
-        return (f"{_ROOT}_root",)
-
-    @property
     def leg_specs(self) -> tuple[LegSpec, ...]:
         """The six legs in ``LEG_NAMES`` order, named as :func:`build_hexapod` names them."""
         return tuple(
@@ -208,7 +200,7 @@ class HexapodSpec(LeggedBody):
     @property
     def ground_contact_geoms(self) -> tuple[str, ...]:
         """Feet and tarsi: insects stand on the whole tarsus."""
-        return tuple(name for leg in LEG_NAMES
+        return tuple(name for leg in self.leg_names
                      for name in (f"{leg}_foot_geom", f"{leg}_tarsus_geom"))
 
     @property
@@ -434,7 +426,7 @@ def build_hexapod(spec: HexapodSpec, root_name: str = _ROOT) -> MjcfFragment:
     )
     for side_index, side in enumerate("LR"):
         for type_index, leg in enumerate(spec.legs):
-            leg_name = LEG_NAMES[3 * side_index + type_index]
+            leg_name = spec.leg_names[3 * side_index + type_index]
             root.append(_leg_body(spec, leg, leg_name, side, _LEG_TYPES[type_index]))
             for joint in JOINT_NAMES:
                 fragment.actuators.append(_servo(spec, f"{leg_name}_{joint}"))

@@ -56,6 +56,8 @@ class HopperSpec(LeggedBody):
         contact_distance: Foot clearance that counts as ground contact, m.
     """
 
+    ROOT = _ROOT
+
     name: str
     body_length: float = param(unit="m", low=0.0, low_open=True)
     trunk_radius: float = param(unit="m", low=0.0, low_open=True)
@@ -84,11 +86,6 @@ class HopperSpec(LeggedBody):
     def standing_height(self) -> float:
         """Trunk centre (the hip) above the ground at rest, m."""
         return zigzag_standing_height(self.thigh, self.shank, self.bend_deg, self.foot_radius)
-
-    @property
-    def root_body(self) -> str:
-        """The trunk."""
-        return _ROOT
 
     @property
     def root_joints(self) -> tuple[str, ...]:

@@ -55,6 +55,8 @@ class QuadrupedSpec(LeggedBody):
         contact_distance: Foot clearance that counts as ground contact, m.
     """
 
+    ROOT = _ROOT
+
     name: str
     body_length: float = param(unit="m", low=0.0, low_open=True)
     body_width: float = param(unit="m", low=0.0, low_open=True)
@@ -81,16 +83,6 @@ class QuadrupedSpec(LeggedBody):
     def standing_height(self) -> float:
         """Trunk centre above the ground at rest, m: the hips' height."""
         return zigzag_standing_height(self.thigh, self.shank, self.bend_deg, self.foot_radius)
-
-    @property
-    def root_body(self) -> str:
-        """The trunk."""
-        return _ROOT
-
-    @property
-    def root_joints(self) -> tuple[str, ...]:
-        """The trunk's free joint."""
-        return (f"{_ROOT}_root",)
 
     @property
     def leg_specs(self) -> tuple[LegSpec, ...]:

@@ -42,6 +42,8 @@ class MotorParameter:
         step_phases: Step phases it sets (0 stance, 1 swing): both for a joint that moves
             in both, swing only for one the walker moves only in swing (the CTr's lift and
             the FTi's fold).
+        body_legs: The walked body's legs, in the order of the walker's ``bias`` / ``gain``
+            rows (the CPG walker's hexapod by default).
     """
 
     name: str
@@ -51,13 +53,14 @@ class MotorParameter:
     low: float
     high: float
     step_phases: tuple[int, ...] = (0, 1)
+    body_legs: tuple[str, ...] = LEG_NAMES
     _legs: tuple[int, ...] = field(init=False, repr=False, compare=False)
     _joint: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        unknown = [leg for leg in self.legs if leg not in LEG_NAMES]
+        unknown = [leg for leg in self.legs if leg not in self.body_legs]
         if not self.legs or unknown:
-            raise ValueError(f"legs = {self.legs!r}: expected names among {LEG_NAMES}")
+            raise ValueError(f"legs = {self.legs!r}: expected names among {self.body_legs}")
         if self.joint not in JOINT_NAMES:
             raise ValueError(f"joint = {self.joint!r}: expected one of {JOINT_NAMES}")
         if self.kind not in KINDS:
@@ -71,13 +74,13 @@ class MotorParameter:
                              f"phases among 0 (stance) and 1 (swing)")
         if self.kind == "gain" and self.low < 0:
             raise ValueError(f"{self.name}: low = {self.low!r}: expected a gain >= 0")
-        object.__setattr__(self, "_legs", tuple(LEG_NAMES.index(leg) for leg in self.legs))
+        object.__setattr__(self, "_legs", tuple(self.body_legs.index(leg) for leg in self.legs))
         object.__setattr__(self, "_joint", JOINT_NAMES.index(self.joint))
 
 
 def parameter_values(parameters: tuple[MotorParameter, ...], bias: np.ndarray,
                      gain: np.ndarray) -> np.ndarray:
-    """(n,) current value of each parameter in (6, 3, 2) ``bias`` / ``gain`` arrays.
+    """(n,) current value of each parameter in (legs, joints, 2) ``bias`` / ``gain`` arrays.
 
     A parameter's value is read from its first leg and step phase (they are set alike).
     """
@@ -88,7 +91,7 @@ def parameter_values(parameters: tuple[MotorParameter, ...], bias: np.ndarray,
 
 def apply_parameters(parameters: tuple[MotorParameter, ...], values: np.ndarray,
                      bias: np.ndarray, gain: np.ndarray) -> None:
-    """Write ``values`` (n,) into ``bias`` / ``gain`` (6, 3, 2) in place.
+    """Write ``values`` (n,) into ``bias`` / ``gain`` (legs, joints, 2) in place.
 
     Each value goes to its parameter's legs and step phases.
     """

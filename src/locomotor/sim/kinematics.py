@@ -1,7 +1,9 @@
-"""Leg kinematics of a compiled hexapod with the thorax held still: forward and inverse.
+"""Leg kinematics of a compiled legged body with its root held still: forward and inverse.
 
-Positions are in the thorax frame (the thorax at the origin, level), in metres. Only the
-three actuated joints of each leg move; the passive tarsus stays at rest.
+Positions are in the root's frame (the root at its resting place, level), in metres. Only
+the actuated joints of each leg move; passive joints (a hexapod's tarsus) stay at rest.
+Any body of the contract works whose legs all have the same number of actuated joints;
+the leg count and order are the body's.
 """
 
 from __future__ import annotations
@@ -9,43 +11,53 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
-from locomotor.sim.model import HexapodModel
-
-N_LEGS, N_JOINTS = len(LEG_NAMES), len(JOINT_NAMES)
+from locomotor.sim.model import BodyModel
 
 
 class LegKinematics:
     """Forward and inverse kinematics of every leg's foot (the foot sphere's centre).
 
     Attributes:
-        hexapod: The body.
-        rest_feet: (6, 3) foot positions at the resting posture (all joints 0), m.
+        body_model: The compiled body.
+        n_legs: Number of legs, the body's.
+        n_joints: Actuated joints per leg.
+        rest_feet: (n_legs, 3) foot positions at the resting posture (all joints 0), m.
     """
 
-    def __init__(self, hexapod: HexapodModel) -> None:
-        """Hold the thorax at the origin, level, and record the resting feet."""
-        self.hexapod = hexapod
-        model, index = hexapod.model, hexapod.index
-        self._unit = hexapod.spec.units.length
+    def __init__(self, body_model: BodyModel) -> None:
+        """Hold the root at its resting place, level, and record the resting feet.
+
+        Raises:
+            ValueError: The body's legs have different numbers of actuated joints.
+        """
+        self.body_model = body_model
+        model, index, body = body_model.model, body_model.index, body_model.body
+        counts = sorted({len(leg.joints) for leg in body.leg_specs})
+        if len(counts) != 1:
+            raise ValueError(f"LegKinematics: legs of {body.name!r} with {counts} actuated "
+                             "joints: expected the same number on every leg")
+        self.n_legs, self.n_joints = body.n_legs, counts[0]
+        self._unit = body_model.units.length
         self._data = mujoco.MjData(model)
-        root = index.root_qpos
         self._data.qpos[:] = model.qpos0
-        self._data.qpos[root : root + 3] = 0.0
-        self._data.qpos[root + 3 : root + 7] = (1.0, 0.0, 0.0, 0.0)
-        joints = np.arange(N_LEGS * N_JOINTS).reshape(N_LEGS, N_JOINTS)
+        if index.free_root:  # a root on slides and hinges rests at qpos0 already
+            root = index.root_qpos
+            self._data.qpos[root : root + 3] = 0.0
+            self._data.qpos[root + 3 : root + 7] = (1.0, 0.0, 0.0, 0.0)
+        shape = (self.n_legs, self.n_joints)
+        joints = np.arange(self.n_legs * self.n_joints).reshape(shape)
         self._qpos = index.joint_qpos[joints]
         self._qvel = index.joint_qvel[joints]
-        self._low = index.ctrl_low.reshape(N_LEGS, N_JOINTS)
-        self._high = index.ctrl_high.reshape(N_LEGS, N_JOINTS)
+        self._low = index.ctrl_low.reshape(shape)
+        self._high = index.ctrl_high.reshape(shape)
         self._jacp = np.zeros((3, model.nv))
-        self.rest_feet = self.feet(np.zeros((N_LEGS, N_JOINTS)))
+        self.rest_feet = self.feet(np.zeros(shape))
 
     def feet(self, joints: np.ndarray) -> np.ndarray:
-        """(6, 3) foot positions at joint angles ``joints`` (6, 3), rad; m."""
-        data, index = self._data, self.hexapod.index
+        """(n_legs, 3) foot positions at joint angles ``joints`` (n_legs, n_joints), rad; m."""
+        data, index = self._data, self.body_model.index
         data.qpos[self._qpos.reshape(-1)] = np.asarray(joints, dtype=float).reshape(-1)
-        mujoco.mj_kinematics(self.hexapod.model, data)
+        mujoco.mj_kinematics(self.body_model.model, data)
         tips = data.geom_xpos[index.foot_geom] - data.xpos[index.root_body]
         return tips * self._unit
 
@@ -58,26 +70,27 @@ class LegKinematics:
         Each sample starts from the last one's solution, so a path is solved in order.
 
         Args:
-            leg: Leg index (L1..R3 order).
+            leg: Leg index, in the body's leg order.
             targets: (T, 3) foot positions, m.
-            start: (3,) joint angles to start from; the resting posture when None.
+            start: (n_joints,) joint angles to start from; the resting posture when None.
             iterations: Most Gauss-Newton iterations per sample.
             sweeps: Passes over the path; a periodic path wants 2, so that its first
                 sample starts from where the cycle ended.
 
         Returns:
-            ``(joints, feet)``: (T, 3) angles, rad, and (T, 3) foot positions reached, m.
+            ``(joints, feet)``: (T, n_joints) angles, rad, and (T, 3) foot positions
+            reached, m.
         """
-        model, data, index = self.hexapod.model, self._data, self.hexapod.index
-        spec = self.hexapod.spec
+        model, data, index = self.body_model.model, self._data, self.body_model.index
+        spec = self.body_model.body
         targets_model = np.asarray(targets, dtype=float) / self._unit
         tolerance = 1e-6 * spec.body_length / self._unit
         damping = (1e-3 * spec.body_length / self._unit) ** 2
         geom = index.foot_geom[leg]
         qadr, vadr = self._qpos[leg], self._qvel[leg]
         data.qpos[self._qpos.reshape(-1)] = 0.0
-        q = np.zeros(N_JOINTS) if start is None else np.array(start, dtype=float)
-        joints = np.zeros((len(targets_model), N_JOINTS))
+        q = np.zeros(self.n_joints) if start is None else np.array(start, dtype=float)
+        joints = np.zeros((len(targets_model), self.n_joints))
         feet = np.zeros((len(targets_model), 3))
         root = data.xpos[index.root_body]
         for _ in range(sweeps):

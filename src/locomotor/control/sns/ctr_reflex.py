@@ -29,7 +29,7 @@ import numpy as np
 
 from locomotor.cache import cached_arrays
 from locomotor.sim import kinematics as kinematics_module
-from locomotor.sim.kinematics import N_LEGS, LegKinematics
+from locomotor.sim.kinematics import LegKinematics
 from locomotor.sim.model import HexapodModel
 
 
@@ -76,7 +76,7 @@ def stance_strokes(
     stride lengths run from ``max_stride_bl / n_amplitudes`` to ``max_stride_bl`` body
     lengths.
     """
-    body_length = kinematics.hexapod.spec.body_length
+    body_length = kinematics.body_model.body.body_length
     rest = kinematics.rest_feet[leg]
     directions = np.arange(n_directions) * math.pi / n_directions
     strides = np.linspace(max_stride_bl / n_amplitudes, max_stride_bl, n_amplitudes)
@@ -160,9 +160,9 @@ def _fit(
     """The fit's (6,) arrays by name: the plane, its R^2 and the two penetrations."""
     kinematics = LegKinematics(hexapod)
     spec = hexapod.spec
-    fields = {name: np.zeros(N_LEGS) for name in
+    fields = {name: np.zeros(kinematics.n_legs) for name in
               ("offset", "k_thc", "k_fti", "r_squared", "rest", "reflex")}
-    for leg in range(N_LEGS):
+    for leg in range(kinematics.n_legs):
         strokes = stance_strokes(kinematics, leg, n_directions, n_amplitudes, max_stride_bl,
                                  n_samples)
         solved = [_solve_from_the_middle(kinematics, leg, stroke) for stroke in strokes]
@@ -186,7 +186,7 @@ def _fit(
         for key, ctr in (("rest", np.zeros(len(joints))), ("reflex", predicted)):
             depth = 0.0
             for angles, ctr_angle in zip(joints, ctr, strict=True):
-                pose = np.zeros((N_LEGS, 3))
+                pose = np.zeros((kinematics.n_legs, 3))
                 pose[leg] = (angles[0], ctr_angle, angles[2])
                 depth = max(depth, ground - kinematics.feet(pose)[leg, 2])
             fields[key][leg] = depth / femur

@@ -18,12 +18,12 @@ each encoder's "extension" is the joint's positive direction.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from locomotor.bodies.hexapod import HexapodSpec
-from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
 from locomotor.neural.decoders import (
     ServoDecoderParams,
     decoder_arrays,
@@ -39,8 +39,6 @@ from locomotor.neural.encoders import (
 )
 from locomotor.parameters import check_fields, param
 from locomotor.sim.observation import Observation
-
-N_LEGS, N_JOINTS = len(LEG_NAMES), len(JOINT_NAMES)
 
 
 @dataclass(frozen=True)
@@ -74,23 +72,29 @@ class InterfaceParams:
     def __post_init__(self) -> None:
         check_fields(self)
 
-    def sweep_periods(self) -> np.ndarray:
-        """(18,) T_min per servo, leg-major ThC, CTr, FTi, s."""
-        periods = np.full(N_LEGS * N_JOINTS, float(self.min_sweep_period_s))
+    def sweep_periods(self, joint_names: Sequence[str]) -> np.ndarray:
+        """T_min per servo of the joints ``joint_names`` (a body's, in command order), s.
+
+        The CTr joints (named ``{leg}_CTr``) take ``ctr_sweep_period_s`` when it is set.
+        """
+        periods = np.full(len(joint_names), float(self.min_sweep_period_s))
         if self.ctr_sweep_period_s is not None:
-            periods[JOINT_NAMES.index("CTr")::N_JOINTS] = self.ctr_sweep_period_s
+            ctr = [i for i, name in enumerate(joint_names) if name.endswith("_CTr")]
+            periods[ctr] = self.ctr_sweep_period_s
         return periods
 
 
 class BodyInterface:
-    """Sensors in, servo commands out, for the 18 actuated joints and 6 tarsi.
+    """Sensors in, servo commands out, for a hexapod's actuated joints and tarsi.
+
+    The joint and leg counts are the body's (a hexapod: 18 joints, 6 tarsi).
 
     Attributes:
         params: Gains.
-        proprioception: (18, 4) population activities of the last read, mV.
-        load: (6,) tarsus load of the last read, N m.
-        strain: (6,) campaniform afferent response of the last read, mV.
-        servo: (18,) servo angles, rad: the position commands.
+        proprioception: (n_joints, 4) population activities of the last read, mV.
+        load: (n_legs,) tarsus load of the last read, N m.
+        strain: (n_legs,) campaniform afferent response of the last read, mV.
+        servo: (n_joints,) servo angles, rad: the position commands.
     """
 
     def __init__(self, spec: HexapodSpec, ctrl_low: np.ndarray, ctrl_high: np.ndarray,
@@ -99,34 +103,35 @@ class BodyInterface:
 
         Args:
             spec: The body (its tarsus spring converts deflection to load).
-            ctrl_low: (18,) lower servo limits, rad.
-            ctrl_high: (18,) upper servo limits, rad.
+            ctrl_low: (n_joints,) lower servo limits, rad.
+            ctrl_high: (n_joints,) upper servo limits, rad.
             params: Gains; the defaults when None.
         """
         self.params = p = params if params is not None else InterfaceParams()
-        n = N_LEGS * N_JOINTS
+        n, n_legs = len(spec.joint_names), spec.n_legs
+        self._n_joints, self._n_legs = n, n_legs
         self._proprio = ProprioceptionParams(
             n_joints=n, angle_gain_mv_per_rad=p.angle_gain_mv_per_rad,
             speed_gain_mv_per_rad_s=p.speed_gain_mv_per_rad_s, range_mv=p.range_mv,
         )
         self._strain = StrainFilterParams(
-            n_channels=N_LEGS, tau_s=p.strain_tau_s, gain_mv=p.strain_gain_mv_per_nm,
+            n_channels=n_legs, tau_s=p.strain_tau_s, gain_mv=p.strain_gain_mv_per_nm,
             rectify=True, range_mv=p.range_mv,
         )
         self._decoder = ServoDecoderParams(
             n_joints=n, range_of_motion_rad=math.radians(p.range_of_motion_deg),
-            min_sweep_period_s=p.sweep_periods(), speed_ratio=p.speed_ratio,
+            min_sweep_period_s=p.sweep_periods(spec.joint_names), speed_ratio=p.speed_ratio,
             lower_limit_rad=np.asarray(ctrl_low, dtype=float),
             upper_limit_rad=np.asarray(ctrl_high, dtype=float), range_mv=p.range_mv,
         )
         self._tarsus_k = spec.joints.tarsus_k
         self._filter = strain_state(self._strain)
         self.proprioception = np.zeros((n, 4))
-        self.load = np.zeros(N_LEGS)
-        self.strain = np.zeros(N_LEGS)
+        self.load = np.zeros(n_legs)
+        self.strain = np.zeros(n_legs)
         self.servo = servo_state(self._decoder)
         self._decoder_arrays = decoder_arrays(self._decoder)
-        self._fraction, self._fraction_dt = np.zeros(N_LEGS), -1.0
+        self._fraction, self._fraction_dt = np.zeros(n_legs), -1.0
 
     def reset(self, joint_angles: np.ndarray | None = None) -> None:
         """Servos at ``joint_angles`` (rest when None), filters unadapted at zero load."""
@@ -145,7 +150,7 @@ class BodyInterface:
         Raises:
             ValueError: If a joint angle, velocity or tarsus angle is not finite.
         """
-        n = N_LEGS * N_JOINTS
+        n, n_legs = self._n_joints, self._n_legs
         p = self._proprio
         bad = proprioception_core(
             observation.joint_pos.reshape(1, n), observation.joint_vel.reshape(1, n),
@@ -164,21 +169,21 @@ class BodyInterface:
         if dt != self._fraction_dt:
             self._fraction, self._fraction_dt = self._strain.update_fraction(dt), dt
         s = self._strain
-        bad = strain_core(self._filter.reshape(1, N_LEGS), self.load.reshape(1, N_LEGS),
+        bad = strain_core(self._filter.reshape(1, n_legs), self.load.reshape(1, n_legs),
                           self._fraction, s.gain_mv, s.rectify, s.range_mv,
-                          self.strain.reshape(1, N_LEGS))
+                          self.strain.reshape(1, n_legs))
         if bad >= 0:
             raise ValueError(
                 f"observation: expected finite tarsus angles, got {observation.tarsus_angle!r}"
             )
 
     def command(self, motor_mv: np.ndarray, dt: float) -> np.ndarray:
-        """Servo position commands (18,) after ``dt`` under MN voltages (18, 2) [ext, flex].
+        """Servo commands (n_joints,) after ``dt`` under MN voltages (n_joints, 2) [ext, flex].
 
         Raises:
             ValueError: If a voltage is not finite (the servos then stay where they were).
         """
-        n = N_LEGS * N_JOINTS
+        n = self._n_joints
         motor = np.ascontiguousarray(motor_mv, dtype=np.float64).reshape(1, n, 2)
         if servo_core(self.servo.reshape(1, n), motor, *self._decoder_arrays, dt) >= 0:
             raise ValueError(f"motor_mv: expected finite MN voltages, got {motor_mv!r}")

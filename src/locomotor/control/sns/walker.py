@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from locomotor.bodies.legs import LEG_NAMES
+from locomotor.bodies.contract import require_leg_count
 from locomotor.control.sns import walker_network as net
 from locomotor.control.sns.ctr_reflex import CtrReflex
 from locomotor.control.sns.interface import BodyInterface, InterfaceParams
@@ -162,6 +162,9 @@ def descending_levels(params: WalkerParams) -> np.ndarray:
 class SnsWalker:
     """The walker (implements :class:`locomotor.sim.Controller`).
 
+    A hexapod's controller: its network is wired for six legs (:mod:`.walker_network`), so
+    a body with another number of legs is refused.
+
     Attributes:
         params: Parameters.
         wired: The network and its indices.
@@ -171,6 +174,8 @@ class SnsWalker:
 
     def __init__(self, hexapod: HexapodModel, reflex: CtrReflex,
                  params: WalkerParams | None = None) -> None:
+        require_leg_count(hexapod.body.leg_names, N_LEGS, "SnsWalker",
+                          "its network is wired for a hexapod's six legs")
         self.params = p = params if params is not None else WalkerParams()
         self.hexapod = hexapod
         index = hexapod.index
@@ -188,10 +193,11 @@ class SnsWalker:
         self._afferents = np.zeros(self._afferent_map.shape[1])
         self._signals = np.zeros(3 * N_LEGS)
         self._substeps_dt, self._n_sub = math.nan, 0
+        legs = hexapod.body.leg_names
         self.signal_names = (
-            tuple(f"{leg}_stance" for leg in LEG_NAMES)
-            + tuple(f"{leg}_load" for leg in LEG_NAMES)
-            + tuple(f"{leg}_strain" for leg in LEG_NAMES)
+            tuple(f"{leg}_stance" for leg in legs)
+            + tuple(f"{leg}_load" for leg in legs)
+            + tuple(f"{leg}_strain" for leg in legs)
         )
 
     def reset(self, rng: np.random.Generator) -> None:

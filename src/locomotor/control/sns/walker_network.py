@@ -72,6 +72,8 @@ from locomotor.neural.subnetworks import (
 )
 from locomotor.neural.wiring import NetworkBuilder
 
+# The network is a hexapod's: it is wired for the six legs L1..R3, and the neighbour
+# tables below name them by index (SnsWalker refuses a body with other legs).
 N_LEGS = 6
 FRONT = (0, 3)
 POSTERIOR = (1, 2, -1, 4, 5, -1)  # posterior ipsilateral neighbour of L1..R3; -1: none

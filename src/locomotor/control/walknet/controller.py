@@ -34,7 +34,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
+from locomotor.bodies.contract import require_leg_count
+from locomotor.bodies.legs import JOINT_NAMES
 from locomotor.control.walknet import kernel
 from locomotor.control.walknet.reference import (
     EARLY_STANCE,
@@ -54,7 +55,7 @@ from locomotor.sim.model import HexapodModel
 from locomotor.sim.observation import Observation
 from locomotor.sim.rates import neural_substeps
 
-# Ipsilateral neighbours and the contralateral partner, legs in LEG_NAMES order (L1..R3).
+# Ipsilateral neighbours and the contralateral partner of a hexapod's legs, L1..R3 order.
 NEIGHBOURS = {0: (1, 3), 1: (0, 2, 4), 2: (1, 5), 3: (4, 0), 4: (3, 5, 1), 5: (4, 2)}
 TRIPOD_A = (0, 2, 4)  # L1, L3, R2: start at the AEP; the other tripod starts at the PEP
 
@@ -139,7 +140,11 @@ class WalknetParams:
 class WalknetController:
     """The six leg networks (implements :class:`locomotor.sim.Controller`).
 
+    A hexapod's controller: its coordination rules link named neighbours of six legs, so a
+    body with another number of legs is refused.
+
     Attributes:
+        leg_names: The body's legs, L1..R3.
         params: Parameters.
         reference: Reference trajectories the networks were tuned to.
         tuning: Thresholds, currents and gains derived from it.
@@ -160,6 +165,9 @@ class WalknetController:
         params: WalknetParams | None = None,
         reference: LegReference | None = None,
     ) -> None:
+        require_leg_count(hexapod.body.leg_names, N_LEGS, "WalknetController",
+                          "its coordination rules link a hexapod's neighbouring legs")
+        self.leg_names = hexapod.body.leg_names
         self.params = params if params is not None else WalknetParams()
         p = self.params
         self.reference = reference if reference is not None else solve_reference(hexapod, p.path)
@@ -169,10 +177,10 @@ class WalknetController:
         t = self.tuning
         # Commands stay within 15 degrees of the reference's range (and the servos' range).
         self._low = np.maximum(
-            t.joint_low - math.radians(15.0), hexapod.index.ctrl_low.reshape(6, 3)
+            t.joint_low - math.radians(15.0), hexapod.index.ctrl_low.reshape(N_LEGS, N_JOINTS)
         )
         self._high = np.minimum(
-            t.joint_high + math.radians(15.0), hexapod.index.ctrl_high.reshape(6, 3)
+            t.joint_high + math.radians(15.0), hexapod.index.ctrl_high.reshape(N_LEGS, N_JOINTS)
         )
         self._min_dwell = p.min_dwell * t.durations
         self._max_window = 1.5 * t.durations
@@ -180,7 +188,7 @@ class WalknetController:
         self._neighbours = kernel.neighbour_table(NEIGHBOURS, N_LEGS)
         spec = hexapod.spec
         weight = np.zeros((N_LEGS, 2))
-        for leg, name in enumerate(LEG_NAMES):
+        for leg, name in enumerate(self.leg_names):
             geometry = spec.legs[leg % 3]
             weight[leg, 0] = geometry.attach_x / (0.5 * spec.body_length)
             weight[leg, 1] = 1.0 if name.startswith("L") else -1.0
@@ -214,8 +222,8 @@ class WalknetController:
         self._last_tilt: tuple[float, float] | None = None
         self._slow_tilt = np.zeros(2)
         self._signals = np.zeros(2 * N_LEGS)
-        self.signal_names = tuple(f"{leg}_phase" for leg in LEG_NAMES) + tuple(
-            f"{leg}_held" for leg in LEG_NAMES
+        self.signal_names = tuple(f"{leg}_phase" for leg in self.leg_names) + tuple(
+            f"{leg}_held" for leg in self.leg_names
         )
 
     @property
@@ -377,7 +385,7 @@ class WalknetController:
         """Per leg and sensor, the motor neurons excited in the phase it starts."""
         names = {"S1": EARLY_STANCE, "S1,1": LATE_STANCE, "S1,2": EARLY_SWING, "S2": 3}
         table: dict[str, dict[str, list[str]]] = {}
-        for leg, leg_name in enumerate(LEG_NAMES):
+        for leg, leg_name in enumerate(self.leg_names):
             table[leg_name] = {
                 sensor: [
                     MOTOR_NEURONS[m]

@@ -24,12 +24,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from locomotor.bodies.contract import require_leg_count
 from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
 from locomotor.sim.kinematics import LegKinematics
 from locomotor.sim.model import HexapodModel
 
 EARLY_STANCE, LATE_STANCE, EARLY_SWING, LATE_SWING = range(4)
 PHASE_NAMES = ("early_stance", "late_stance", "early_swing", "late_swing")
+# Walknet is a hexapod's controller: its leg networks, tip path and coordination rules are
+# written for the six legs L1..R3 of three joints each.
 N_LEGS, N_JOINTS, N_PHASES = len(LEG_NAMES), len(JOINT_NAMES), len(PHASE_NAMES)
 
 
@@ -136,7 +139,7 @@ class LegReference:
         values = np.concatenate([self.joints, self.joints[:1]], axis=0)
         flat = values.reshape(len(grid), -1)
         out = np.stack([np.interp(tau, grid, flat[:, k]) for k in range(flat.shape[1])], axis=1)
-        return out.reshape(tau.size, N_LEGS, N_JOINTS)
+        return out.reshape(tau.size, *self.joints.shape[1:])
 
     def phase_of(self, tau: np.ndarray) -> np.ndarray:
         """Phase index (EARLY_STANCE..LATE_SWING) of each cycle share."""
@@ -159,9 +162,11 @@ def solve_reference(
         The reference.
 
     Raises:
-        ValueError: On a bad ``n_samples`` or a path the legs cannot reach (tip error above
-            2% of the body length).
+        ValueError: On a body without six legs, a bad ``n_samples`` or a path the legs
+            cannot reach (tip error above 2% of the body length).
     """
+    require_leg_count(hexapod.body.leg_names, N_LEGS, "solve_reference",
+                      "the tip path shifts a hexapod's front, middle and hind legs")
     if not (isinstance(n_samples, int) and n_samples >= 8):
         raise ValueError(f"n_samples = {n_samples!r}: expected an integer >= 8")
     spec = hexapod.spec
