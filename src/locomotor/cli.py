@@ -80,6 +80,12 @@ def _parser() -> argparse.ArgumentParser:
                      "its value, unit and range, and what it is")
     show.add_argument("id")
     show.add_argument("--json", action="store_true", help="the config as JSON instead")
+    show.add_argument("--metrics", action="store_true",
+                      help="the metrics it measures instead: key, unit, better direction "
+                           "and what it is (what a study's objectives name)")
+    from locomotor.optimize.command import add_parser
+
+    add_parser(commands)
     return parser
 
 
@@ -190,6 +196,10 @@ def _main(argv: list[str] | None) -> int:
     from locomotor.experiments.config import format_config_tree, to_jsonable
     from locomotor.experiments.registry import EntryPointError, get, specs
 
+    if args.command == "optimize":
+        from locomotor.optimize import command
+
+        return command.main(args)
     if args.command == "list":  # from the registry's records: no experiment is imported
         for experiment_id, spec in specs().items():
             print(f"{experiment_id:24s} {spec.description}")
@@ -201,12 +211,25 @@ def _main(argv: list[str] | None) -> int:
     except EntryPointError as error:  # the registration is broken, not the input
         return _run_failed(args.id, error, None)
     if args.command == "show":
+        if args.metrics:
+            return _show_metrics(experiment)
         if args.json:
             print(json.dumps(to_jsonable(experiment.default_config), indent=2))
         else:
             print(format_config_tree(experiment.default_config))
         return EXIT_OK
     return _run(experiment, args)
+
+
+def _show_metrics(experiment: Experiment) -> int:
+    """Print the keys of the experiment's metrics class, one a line."""
+    if experiment.metrics is None:
+        return _fail(f"{experiment.id} registers no metrics class")
+    for entry in experiment.metrics.keys():
+        unit = f" [{entry.unit}]" if entry.unit else ""
+        better = f" ({entry.better} is better)" if entry.better else ""
+        print(f"{entry.key}{unit}{better}: {entry.doc}")
+    return EXIT_OK
 
 
 def _run(experiment: Experiment, args: argparse.Namespace) -> int:
