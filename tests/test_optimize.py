@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from locomotor.cli import main
-from locomotor.experiments.registry import register, specs
+from locomotor.experiments.registry import registered
 from locomotor.optimize.backends import LocalBackend
 from locomotor.optimize.binding import bind_study
 from locomotor.optimize.engine import run_study
@@ -25,10 +25,15 @@ from locomotor.optimize.study import StudyError, load_study, parse_study
 
 SUPPORT = Path(__file__).parent / "support"
 
-if "toy-study-v1" not in specs():
+
+
+@pytest.fixture(autouse=True, scope="module")
+def toy_experiment():
+    """The toy experiment, registered for this module's tests only."""
     from support.optimize_toy import SPEC
 
-    register(SPEC)
+    with registered(SPEC):
+        yield SPEC
 
 TOY = """
 experiment = "toy-study-v1"

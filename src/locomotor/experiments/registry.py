@@ -8,8 +8,9 @@ experiment; :func:`get` imports the modules of the one asked for, and nothing el
 
 from __future__ import annotations
 
+import contextlib
 import importlib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,7 @@ __all__ = [
     "experiments",
     "get",
     "register",
+    "registered",
     "run_outputs",
     "specs",
 ]
@@ -112,6 +114,21 @@ def register(spec: ExperimentSpec) -> ExperimentSpec:
         raise ValueError(f"experiment id {spec.id!r} is already registered")
     _SPECS[spec.id] = spec
     return spec
+
+
+@contextlib.contextmanager
+def registered(spec: ExperimentSpec) -> Iterator[ExperimentSpec]:
+    """Register ``spec`` for the duration of a ``with`` block (a test's, a plug-in's trial).
+
+    Raises:
+        ValueError: As :func:`register` does.
+    """
+    register(spec)
+    try:
+        yield spec
+    finally:
+        _SPECS.pop(spec.id, None)
+        _LOADED.pop(spec.id, None)
 
 
 def specs() -> dict[str, ExperimentSpec]:
