@@ -12,6 +12,9 @@ rest the tibia is at a right angle to the femur, in the horizontal plane.
 
 Names: the fixed body ``femur``, the moving body ``tibia``, joint and actuator ``FTi``, the
 tibia tip site ``tibia_tip``.
+
+What a config may change is :class:`FtiJointParams` (the leg pair, the spring and the
+damper); :func:`fti_mechanics` gives the SI mechanics of a preset with those changes.
 """
 
 from __future__ import annotations
@@ -21,13 +24,42 @@ from dataclasses import dataclass
 
 from locomotor.bodies.hexapod import HexapodSpec
 from locomotor.bodies.mjcf import ROBOT_GROUP, MjcfFragment, element
+from locomotor.parameters import check_fields, param
 
-__all__ = ["JOINT_NAME", "LEG_TYPES", "SingleJointMechanics", "build_fti_joint", "fti_mechanics"]
+__all__ = [
+    "JOINT_NAME",
+    "LEG_TYPES",
+    "FtiJointParams",
+    "SingleJointMechanics",
+    "build_fti_joint",
+    "fti_mechanics",
+]
 
 JOINT_NAME = "FTi"
 """Name of the hinge and of its actuator."""
 LEG_TYPES = ("front", "middle", "hind")
 """Leg pairs whose femur and tibia lengths can be used."""
+
+
+@dataclass(frozen=True)
+class FtiJointParams:
+    """Which FTi joint of a preset, and the passive elements that replace the preset's.
+
+    Attributes:
+        leg: Leg pair whose femur and tibia lengths are used: ``front``, ``middle`` or
+            ``hind`` (the Drosophibot paper's joint: the left front leg).
+        spring_k: Parallel torsion-spring stiffness, N m/rad (None: the preset's).
+        damping: Parallel damper, N m s/rad (None: the preset's).
+    """
+
+    leg: str = "front"
+    spring_k: float | None = param(None, unit="N m/rad", low=0.0)
+    damping: float | None = param(None, unit="N m s/rad", low=0.0)
+
+    def __post_init__(self) -> None:
+        if self.leg not in LEG_TYPES:
+            raise ValueError(f"leg = {self.leg!r}: expected one of {list(LEG_TYPES)}")
+        check_fields(self)
 
 
 @dataclass(frozen=True)
@@ -57,35 +89,21 @@ class SingleJointMechanics:
     tibia: float
 
 
-def fti_mechanics(
-    spec: HexapodSpec,
-    leg_type: str = "front",
-    spring_k: float | None = None,
-    damping: float | None = None,
-) -> SingleJointMechanics:
-    """The FTi mechanics of one leg pair of ``spec``, with optional spring and damper overrides.
+def fti_mechanics(spec: HexapodSpec, params: FtiJointParams | None = None) -> SingleJointMechanics:
+    """The FTi mechanics of one leg pair of ``spec``, with its spring and damper overrides.
 
     Args:
         spec: Hexapod preset.
-        leg_type: ``front``, ``middle`` or ``hind`` (segment lengths).
-        spring_k: Spring stiffness (N m/rad, >= 0) instead of the preset's.
-        damping: Damper (N m s/rad, >= 0) instead of the preset's.
+        params: The leg pair and the overrides (checked where built); None: the front leg
+            with the preset's spring and damper.
 
     Returns:
         The mechanics.
-
-    Raises:
-        ValueError: On an unknown leg type or a negative or non-finite override.
     """
-    if leg_type not in LEG_TYPES:
-        raise ValueError(f"leg = {leg_type!r}: expected one of {list(LEG_TYPES)}")
-    for name, value in (("spring_k", spring_k), ("damping", damping)):
-        if value is not None and not (
-            isinstance(value, int | float) and math.isfinite(value) and value >= 0.0
-        ):
-            raise ValueError(f"{name} = {value!r}: expected a finite value >= 0 or None")
+    params = FtiJointParams() if params is None else params
+    spring_k, damping = params.spring_k, params.damping
     joints = spec.joints
-    leg = spec.legs[LEG_TYPES.index(leg_type)]
+    leg = spec.legs[LEG_TYPES.index(params.leg)]
     return SingleJointMechanics(
         servo_kp=joints.servo_kp,
         servo_kv=joints.servo_kv,

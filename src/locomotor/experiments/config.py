@@ -140,7 +140,9 @@ def apply_overrides(config: Any, overrides: Sequence[str], experiment_id: str) -
 
     Args:
         config: A frozen dataclass instance, possibly with frozen dataclasses as fields.
-        overrides: Strings ``key=value``; ``key`` as :func:`resolve_key` reads it.
+        overrides: Strings ``key=value``; ``key`` as :func:`resolve_key` reads it, or an
+            old key the config's class keeps (its ``KEY_ALIASES``: old key to the dotted
+            keys it sets, all to the same value).
         experiment_id: Named in error messages.
 
     Raises:
@@ -152,15 +154,18 @@ def apply_overrides(config: Any, overrides: Sequence[str], experiment_id: str) -
         key = key.strip()
         if not sep or not key:
             raise ConfigError(f"--set {override!r}: expected key=value")
-        path = resolve_key(config, key, experiment_id)
-        owner = config
-        for part in path[:-1]:
-            owner = getattr(owner, part)
-        value = parse_value(text, typing.get_type_hints(type(owner))[path[-1]], key)
-        node = changes
-        for part in path[:-1]:
-            node = node.setdefault(part, {})
-        node[path[-1]] = value
+        aliased = getattr(type(config), "KEY_ALIASES", {}).get(key)
+        paths = ([tuple(k.split(".")) for k in aliased] if aliased is not None
+                 else [resolve_key(config, key, experiment_id)])
+        for path in paths:
+            owner = config
+            for part in path[:-1]:
+                owner = getattr(owner, part)
+            value = parse_value(text, typing.get_type_hints(type(owner))[path[-1]], key)
+            node = changes
+            for part in path[:-1]:
+                node = node.setdefault(part, {})
+            node[path[-1]] = value
     return _replace_tree(config, changes, "")
 
 

@@ -73,10 +73,12 @@ from locomotor.neural.validation import (
     require_each,
     writable_array,
 )
+from locomotor.parameters import check_fields, param
 
 __all__ = [
     "ANGLE",
     "DEFAULT_RANGE_MV",
+    "MnServoParams",
     "RATE_AGONIST",
     "RATE_ANTAGONIST",
     "ServoDecoderParams",
@@ -376,6 +378,66 @@ class ServoDecoderParams:
     def angle_gain_rad_per_mv(self) -> np.ndarray:
         """Commanded angle per mV of one MN, ``n * theta_ROM / R``, rad/mV, per joint."""
         return self._coefficients[0]
+
+
+@dataclass(frozen=True)
+class MnServoParams:
+    """The decoder's settings that every joint it drives shares, one number each.
+
+    A config holds these, each with its unit and range; :meth:`for_joints` builds the
+    per-joint :class:`ServoDecoderParams` from them and the joints' rest angles and limits.
+    The defaults are :class:`ServoDecoderParams`'s.
+
+    Attributes:
+        range_of_motion_rad: ``theta_ROM``, the angle swept per step, radians.
+        min_sweep_period_s: ``T_min``, time to sweep ``theta_ROM`` at the fastest walking
+            speed, seconds.
+        speed_ratio: ``n = T_max / T_min``, ratio of the fastest to the slowest speed.
+        range_mv: MN voltage range ``R`` above rest, mV.
+        speed_encoding: How an MN voltage maps to a speed (``proportional`` or ``affine``,
+            see :class:`SpeedEncoding`).
+    """
+
+    range_of_motion_rad: float = param(0.6, unit="rad", low=0.0, low_open=True)
+    min_sweep_period_s: float = param(0.5, unit="s", low=0.0, low_open=True)
+    speed_ratio: float = param(4.0, low=1.0)
+    range_mv: float = param(DEFAULT_RANGE_MV, unit="mV", low=0.0, low_open=True)
+    speed_encoding: SpeedEncoding = SpeedEncoding.PROPORTIONAL
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        encoding = enum_member("speed_encoding", SpeedEncoding, self.speed_encoding)
+        object.__setattr__(self, "speed_encoding", encoding)
+
+    def for_joints(
+        self,
+        n_joints: int,
+        rest_angle_rad: npt.ArrayLike,
+        lower_limit_rad: npt.ArrayLike,
+        upper_limit_rad: npt.ArrayLike,
+    ) -> ServoDecoderParams:
+        """The decoder of ``n_joints`` joints with these settings.
+
+        Args:
+            n_joints: Number of joints, >= 1.
+            rest_angle_rad: Rest angles, radians, a scalar or (n_joints,).
+            lower_limit_rad: Lower joint limits, radians, a scalar or (n_joints,).
+            upper_limit_rad: Upper joint limits, radians, a scalar or (n_joints,).
+
+        Raises:
+            ValueError: On limits or rest angles :class:`ServoDecoderParams` refuses.
+        """
+        return ServoDecoderParams(
+            n_joints=n_joints,
+            range_of_motion_rad=self.range_of_motion_rad,
+            min_sweep_period_s=self.min_sweep_period_s,
+            speed_ratio=self.speed_ratio,
+            rest_angle_rad=rest_angle_rad,
+            lower_limit_rad=lower_limit_rad,
+            upper_limit_rad=upper_limit_rad,
+            range_mv=self.range_mv,
+            speed_encoding=self.speed_encoding,
+        )
 
 
 def mn_commands(

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from locomotor.parameters import check_fields, param
+
 
 def _ratio(name: str, value: float, base_name: str, base: float) -> int:
     ratio = value / base
@@ -37,15 +39,15 @@ class Rates:
         record_dt: Recorder sampling interval, s.
     """
 
-    physics_dt: float
-    control_dt: float
-    record_dt: float
+    physics_dt: float = param(unit="s", low=0.0, low_open=True)
+    control_dt: float = param(unit="s", low=0.0, low_open=True)
+    record_dt: float = param(unit="s", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
         for name in ("physics_dt", "control_dt", "record_dt"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: expected a finite number of seconds > 0")
+            if getattr(self, name) is None:  # check_fields lets None through (optional fields)
+                raise ValueError(f"{name} = None: expected a finite number > 0 s")
+        check_fields(self)
         _ratio("control_dt", self.control_dt, "physics_dt", self.physics_dt)
         _ratio("record_dt", self.record_dt, "control_dt", self.control_dt)
 
