@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable
 
 from locomotor.experiments.config import ConfigError
+from locomotor.parameters import check_fields
 
 
 def finite(name: str, value: object) -> float:
@@ -61,23 +63,6 @@ def warmup(config: object) -> None:
         )
 
 
-def boolean(name: str, value: object) -> None:
-    """``value`` is True or False (not 0 or 1)."""
-    if not isinstance(value, bool):
-        raise ConfigError(f"{name} = {value!r}: expected true or false")
-
-
-def positive_tuple(name: str, value: object, unit: str) -> tuple[float, ...]:
-    """``value`` as a tuple of floats, if it holds one or more finite numbers > 0."""
-    if not isinstance(value, tuple | list) or len(value) == 0:
-        raise ConfigError(f"{name} = {value!r}: expected one or more numbers > 0 ({unit})")
-    for item in value:
-        number = isinstance(item, int | float) and not isinstance(item, bool)
-        if not number or not math.isfinite(item) or not item > 0.0:
-            raise ConfigError(f"{name} = {value!r}: expected numbers > 0 ({unit}), got {item!r}")
-    return tuple(float(item) for item in value)
-
-
 def check_seed(value: object) -> int:
     """``value``, if it is a seed: an integer >= 0 (not a bool)."""
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
@@ -85,22 +70,47 @@ def check_seed(value: object) -> int:
     return value
 
 
-def whole_steps(duration_s: float, dt_s: float) -> int:
-    """Whole steps a duration lasts at ``dt_s`` (at least 0)."""
-    return int(round(duration_s / dt_s))
-
-
 MAX_SAMPLES = 2_000_000
 """Most samples an open-loop signal run may simulate (a guard against a tiny ``dt_s``)."""
 
 
-def check_samples(total: int, dt_s: float) -> None:
-    """Refuse a signal run of more than :data:`MAX_SAMPLES` samples, naming ``dt_s``."""
+def check_samples(total: int, dt_s: float, name: str = "dt_s") -> None:
+    """Refuse a signal run of more than :data:`MAX_SAMPLES` samples, naming its step."""
     if total > MAX_SAMPLES:
         raise ConfigError(
-            f"dt_s = {dt_s!r}: the run would take {total} samples, expected at most "
+            f"{name} = {dt_s!r}: the run would take {total} samples, expected at most "
             f"{MAX_SAMPLES} (a larger dt_s or shorter durations)"
         )
+
+
+def check_tree(config: object, nodes: dict[str, type]) -> None:
+    """Refuse a config with a field out of its declared bounds or a subtree that fails.
+
+    Args:
+        config: The config (a dataclass whose fields declare their bounds).
+        nodes: Subtree name to its class, each checked by :func:`check_node`.
+    """
+    try:
+        check_fields(config)
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
+    for name, cls in nodes.items():
+        check_node(config, name, cls)
+
+
+def check_node(config: object, name: str, cls: type) -> None:
+    """Refuse a subtree ``config.<name>`` that is no ``cls`` or fails its own checks.
+
+    The subtree is built again from its values, so that its ``__post_init__`` checks them
+    again (a config built or changed around its checks); its message gets the dotted key.
+    """
+    node = getattr(config, name)
+    if not isinstance(node, cls):
+        raise ConfigError(f"{name}: expected a {cls.__name__}, got {type(node).__name__}")
+    try:
+        dataclasses.replace(node)
+    except ValueError as error:
+        raise ConfigError(f"{name}.{error}") from None
 
 
 def checked_config(config: object, cls: type) -> None:

@@ -23,71 +23,87 @@ a control step on average) and the instantaneous velocity against the interval's
 (servo tracking and contact jolts). Per joint and population, ``own_share`` is the share
 of the fed activity's variance explained by a linear fit on its own quantity over the
 interval, ``crosstalk_share`` the further share explained when the other three
-quantities are added to the fit (:func:`walking_selectivity`); the run passes when every
+quantities are added to the fit; the run passes when every
 ``own_share >= min_walk_own_share`` and every ``crosstalk_share <=
 max_walk_crosstalk_share``. A population whose fed activity never varies (its quantity
-never occurs) explains all of nothing: own share 1, cross-talk 0, counted as silent.
+never occurs) explains all of nothing: own share 1, cross-talk 0, counted as silent. The
+protocol and the measures are :mod:`locomotor.analysis.proprioception`'s.
 
 Units: drosophibot scale, angles in rad, angular velocities in rad/s, times in s, neural
-activities in mV (network range ``R``, default 20 mV), loads in arbitrary load units (the
-strain gauge's reading; ``gain_mv`` maps them to mV).
+activities in mV (network range ``R``, default 20 mV).
 
-Sampling: each ramp, plateau, hold or rest lasts a whole number of steps,
-``round(duration / dt_s)``; the metrics report the durations and rates actually used.
-Ramps are sampled at their end points, so a ramp of ``n`` steps reaches its target exactly
-at its last sample, and the velocity of a joint ramp is the backward difference of its
-angle.
+Sampling: each ramp or hold lasts a whole number of steps, ``round(duration / dt_s)``;
+the metrics report the durations and rates actually used.
 
 Outputs: ``config.json``, ``metrics.json``, ``traces.npz`` (the time series) and the plot
-``proprioception.png``. The run is deterministic: the seed is recorded but draws nothing.
+``proprioception.png``. The analytic part draws nothing; the seed is the walk's.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from locomotor.experiments.checks import (
-    at_least,
-    check_samples,
-    check_seed,
-    checked_config,
-    finite,
-    positive,
-    positive_tuple,
-    whole_steps,
+from locomotor.analysis.proprioception import (
+    POPULATION_NAMES,
+    JointRamps,
+    JointWalk,
+    ProprioceptionMetrics,
+    joint_protocol,
+    present_quantities,
+    proprioception_metrics,
+    walking_metrics,
 )
+from locomotor.analysis.proprioception_plots import write_proprioception_plot
+from locomotor.experiments.checks import check_samples, check_seed, check_tree, checked_config
 from locomotor.experiments.config import ConfigError
 from locomotor.experiments.output import start_run
 from locomotor.experiments.shape import run_of, write_metrics
-from locomotor.neural.encoders import (
-    DEFAULT_RANGE_MV,
-    ProprioceptionParams,
-    Proprioceptor,
-    encode_proprioception,
-)
+from locomotor.neural.encoders import ProprioceptionSettings, encode_proprioception
+from locomotor.parameters import check_fields, param
+from locomotor.sim.rates import Rates
 
 EXPERIMENT_ID = "sns-proprioception-v1"
 
-POPULATION_NAMES = {
-    Proprioceptor.EXTENSION_ANGLE: "extension_angle",
-    Proprioceptor.FLEXION_ANGLE: "flexion_angle",
-    Proprioceptor.EXTENSION_SPEED: "extension_speed",
-    Proprioceptor.FLEXION_SPEED: "flexion_speed",
-}
 
-# Paper figure 6 colours: extension angle blue, flexion angle red, extension speed purple,
-# flexion speed orange.
-POPULATION_COLOURS = {
-    Proprioceptor.EXTENSION_ANGLE: "tab:blue",
-    Proprioceptor.FLEXION_ANGLE: "tab:red",
-    Proprioceptor.EXTENSION_SPEED: "tab:purple",
-    Proprioceptor.FLEXION_SPEED: "tab:orange",
-}
+def _default_encoder() -> ProprioceptionSettings:
+    return ProprioceptionSettings(neutral_angle_rad=0.25)
 
+
+def _walk_rates() -> Rates:
+    return Rates(physics_dt=1e-3, control_dt=1e-2, record_dt=1e-2)
+
+
+@dataclass(frozen=True)
+class WalkingCheck:
+    """The measured part: the Drosophibot walker (``sns-walk-v1``'s defaults) walking.
+
+    Attributes:
+        walk_s: Seconds of walking measured (0 skips the walk).
+        walk_warmup_s: Seconds walked before the measured ones.
+        min_walk_own_share: Smallest share of each population's variance its own quantity
+            must explain on the walk.
+        max_walk_crosstalk_share: Largest further share the other quantities may explain.
+        rates: The walk's physics step, control step and recording interval, s; the
+            recording interval is the control step (each control interval is compared).
+    """
+
+    walk_s: float = param(15.0, unit="s", low=0.0)
+    walk_warmup_s: float = param(5.0, unit="s", low=0.0)
+    min_walk_own_share: float = param(0.99, low=0.0, high=1.0)
+    max_walk_crosstalk_share: float = param(0.005, low=0.0, high=1.0)
+    rates: Rates = field(default_factory=_walk_rates)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        if self.rates.record_dt != self.rates.control_dt:
+            raise ValueError(
+                f"rates.record_dt = {self.rates.record_dt!r}: expected the control step, "
+                f"rates.control_dt = {self.rates.control_dt!r} s (each control interval is "
+                "compared)")
 
 
 @dataclass(frozen=True)
@@ -95,326 +111,80 @@ class SnsProprioceptionConfig:
     """Config of ``sns-proprioception-v1`` (paper figures 6 and 12).
 
     Attributes:
-        dt_s: Sampling step, s, > 0.
-        neutral_angle_rad: Neutral (spring equilibrium) angle of the joint, rad.
-        amplitude_rad: Excursion past neutral, each way, rad, > 0.
-        speeds_rad_s: Ramp speeds, rad/s, run in this order; strictly increasing in the
-            speeds actually sampled (every ramp at least one step).
-        hold_s: Hold before each ramp (and at the end), s, at least one step.
-        angle_gain_mv_per_rad: ``k_angle`` of the angle populations, mV/rad, > 0.
-        speed_gain_mv_per_rad_s: ``k_speed`` of the speed populations, mV/(rad/s), > 0.
-        range_mv: Network range ``R``, mV, > 0.
+        encoder: The proprioceptive encoder of the analytic motion's joint.
+        motion: The ramp-and-hold joint motion about ``encoder.neutral_angle_rad``.
         tolerance_mv: Largest response allowed from a population whose quantity is absent,
-            mV, >= 0 (and below the smallest response expected when it is present).
-        walk_s: Seconds of Drosophibot walking measured, >= 0 (0 skips the walk).
-        walk_warmup_s: Seconds walked before the measured ones, >= 0.
-        min_walk_own_share: Smallest share of each population's variance its own quantity
-            must explain on the walk, in [0, 1].
-        max_walk_crosstalk_share: Largest further share the other quantities may explain,
-            in [0, 1].
+            mV (below the smallest response expected when it is present).
+        walk: The walk the selectivity is measured on.
     """
 
-    dt_s: float = 0.005
-    neutral_angle_rad: float = 0.25
-    amplitude_rad: float = 0.4
-    speeds_rad_s: tuple[float, ...] = (0.4, 1.6)
-    hold_s: float = 0.5
-    angle_gain_mv_per_rad: float = 40.0
-    speed_gain_mv_per_rad_s: float = 10.0
-    range_mv: float = DEFAULT_RANGE_MV
-    tolerance_mv: float = 1e-9
-    walk_s: float = 15.0
-    walk_warmup_s: float = 5.0
-    min_walk_own_share: float = 0.99
-    max_walk_crosstalk_share: float = 0.005
+    encoder: ProprioceptionSettings = field(default_factory=_default_encoder)
+    motion: JointRamps = field(default_factory=JointRamps)
+    tolerance_mv: float = param(1e-9, unit="mV", low=0.0)
+    walk: WalkingCheck = field(default_factory=WalkingCheck)
 
     def __post_init__(self) -> None:
         self.validate()
 
     def validate(self) -> None:
-        """Check every field (called on construction and again by the run).
+        """Check every field, the subtrees' again (on construction and again by the run).
 
         Raises:
-            ConfigError: Naming the first bad field, its value and what was expected.
+            ConfigError: Naming the first bad key, its value and what was expected.
         """
-        dt = positive("dt_s", self.dt_s, "s")
-        finite("neutral_angle_rad", self.neutral_angle_rad)
-        amplitude = positive("amplitude_rad", self.amplitude_rad, "rad")
-        speeds = positive_tuple("speeds_rad_s", self.speeds_rad_s, "rad/s")
-        steps = [whole_steps(amplitude / speed, dt) for speed in speeds]
-        if min(steps) < 1:
-            raise ConfigError(
-                f"speeds_rad_s = {self.speeds_rad_s!r}: expected every ramp of amplitude_rad = "
-                f"{self.amplitude_rad!r} to last at least one step of dt_s = {self.dt_s!r} s"
-            )
-        if any(later >= earlier for earlier, later in zip(steps, steps[1:], strict=False)):
-            raise ConfigError(
-                f"speeds_rad_s = {self.speeds_rad_s!r}: expected strictly increasing speeds "
-                f"(in whole ramp steps of dt_s), got ramps of {steps} steps"
-            )
-        hold = positive("hold_s", self.hold_s, "s")
-        if whole_steps(hold, dt) < 1:
-            raise ConfigError(
-                f"hold_s = {self.hold_s!r}: expected at least one step of dt_s = {self.dt_s!r} s"
-            )
-        positive("angle_gain_mv_per_rad", self.angle_gain_mv_per_rad, "mV/rad")
-        positive("speed_gain_mv_per_rad_s", self.speed_gain_mv_per_rad_s, "mV/(rad/s)")
-        positive("range_mv", self.range_mv, "mV")
-        tolerance = at_least("tolerance_mv", self.tolerance_mv, 0.0, "mV")
+        check_tree(self, {"encoder": ProprioceptionSettings, "motion": JointRamps,
+                          "walk": WalkingCheck})
+        motion, encoder = self.motion, self.encoder
+        longest = max(motion.ramp_steps())
         smallest = min(
-            self.angle_gain_mv_per_rad * amplitude / max(steps),
-            self.speed_gain_mv_per_rad_s * amplitude / (max(steps) * dt),
-            self.range_mv,
+            encoder.angle_gain_mv_per_rad * motion.amplitude_rad / longest,
+            encoder.speed_gain_mv_per_rad_s * motion.amplitude_rad / (longest * motion.dt_s),
+            encoder.range_mv,
         )
-        if tolerance >= smallest:
+        if self.tolerance_mv >= smallest:
             raise ConfigError(
                 f"tolerance_mv = {self.tolerance_mv!r}: expected below the smallest response "
                 f"of a present quantity, {smallest!r} mV"
             )
-        total = whole_steps(hold, dt) * (4 * len(steps) + 1) + 4 * sum(steps)
-        check_samples(total, self.dt_s)
-        at_least("walk_s", self.walk_s, 0.0, "s")
-        at_least("walk_warmup_s", self.walk_warmup_s, 0.0, "s")
-        for name in ("min_walk_own_share", "max_walk_crosstalk_share"):
-            share = at_least(name, getattr(self, name), 0.0, "")
-            if share > 1.0:
-                raise ConfigError(f"{name} = {share!r}: expected a share in [0, 1]")
-
-    def encoder_params(self) -> ProprioceptionParams:
-        """The four-population encoder this config describes (one joint).
-
-        Raises:
-            ConfigError: On a value the encoder refuses.
-        """
-        try:
-            return ProprioceptionParams(
-                n_joints=1,
-                neutral_angle_rad=self.neutral_angle_rad,
-                angle_gain_mv_per_rad=self.angle_gain_mv_per_rad,
-                speed_gain_mv_per_rad_s=self.speed_gain_mv_per_rad_s,
-                range_mv=self.range_mv,
-            )
-        except ValueError as error:
-            raise ConfigError(str(error)) from None
+        check_samples(motion.n_samples(), motion.dt_s, "motion.dt_s")
 
 
-def joint_protocol(config: SnsProprioceptionConfig) -> dict[str, np.ndarray]:
-    """The ramp-and-hold joint motion of ``sns-proprioception-v1``.
-
-    Per speed: hold at neutral, extend by the amplitude, hold, return to neutral, hold, flex
-    by the amplitude, hold, return; a final hold at neutral. A ramp of ``n`` steps moves as
-    ``A j / n``, ``j = 1 .. n``, at the sampled speed ``A / (n dt)``.
-
-    Args:
-        config: A valid config.
-
-    Returns:
-        Dict of (K,) arrays: ``time_s``, ``excursion_rad`` (angle minus neutral, exact),
-        ``angle_rad``, ``velocity_rad_s``, ``speed_index`` (which speed each sample belongs
-        to).
-    """
-    dt, amplitude = config.dt_s, config.amplitude_rad
-    hold = whole_steps(config.hold_s, dt)
-    excursion, velocity, speed_index = [], [], []
-
-    def add(values: np.ndarray, omega: float, index: int) -> None:
-        excursion.append(values)
-        velocity.append(np.full(values.size, omega))
-        speed_index.append(np.full(values.size, index))
-
-    for index, speed in enumerate(config.speeds_rad_s):
-        n = whole_steps(amplitude / speed, dt)
-        fraction = np.arange(1, n + 1) / n
-        omega = amplitude / (n * dt)
-        for sign in (1.0, -1.0):  # extension, then flexion
-            add(np.zeros(hold), 0.0, index)
-            add(sign * amplitude * fraction, sign * omega, index)
-            add(np.full(hold, sign * amplitude), 0.0, index)
-            add(sign * amplitude * (1.0 - fraction), -sign * omega, index)
-    add(np.zeros(hold), 0.0, len(config.speeds_rad_s) - 1)
-    excursion_rad = np.concatenate(excursion)
-    return {
-        "time_s": np.arange(1, excursion_rad.size + 1) * dt,
-        "excursion_rad": excursion_rad,
-        "angle_rad": config.neutral_angle_rad + excursion_rad,
-        "velocity_rad_s": np.concatenate(velocity),
-        "speed_index": np.concatenate(speed_index),
-    }
-
-
-def selectivity(
-    populations_mv: np.ndarray, present: np.ndarray, tolerance_mv: float
-) -> dict[str, dict[str, Any]]:
-    """Whether each population responds exactly when its own quantity is present.
-
-    Args:
-        populations_mv: (K, 4) activities, indexed by :class:`Proprioceptor`.
-        present: (K, 4) bool, True where that population's quantity is present.
-        tolerance_mv: Largest response allowed where it is absent; a present quantity must
-            give more.
-
-    Returns:
-        Per population name: ``peak_present_mv``, ``min_present_mv``, ``max_absent_mv``
-        (None where there is no such sample), sample counts and ``selective`` (responds at
-        every present sample above the tolerance, at most the tolerance everywhere else).
-    """
-    report: dict[str, dict[str, Any]] = {}
-    for population, name in POPULATION_NAMES.items():
-        trace, mask = populations_mv[:, population], present[:, population]
-        on, off = trace[mask], trace[~mask]
-        peak = float(on.max()) if on.size else None
-        low = float(on.min()) if on.size else None
-        crosstalk = float(np.abs(off).max()) if off.size else None
-        report[name] = {
-            "peak_present_mv": peak,
-            "min_present_mv": low,
-            "max_absent_mv": crosstalk,
-            "present_samples": int(on.size),
-            "absent_samples": int(off.size),
-            "selective": bool(
-                on.size > 0
-                and low is not None
-                and low > tolerance_mv
-                and (crosstalk is None or crosstalk <= tolerance_mv)
-            ),
-        }
-    return report
-
-
-def _explained_share(target: np.ndarray, regressors: np.ndarray) -> float:
-    """Share of ``target``'s variance explained by a least-squares fit on ``regressors``.
-
-    The fit has a constant term besides the regressors' columns.
-    """
-    centred = target - target.mean()
-    total = float(centred @ centred)
-    if total == 0.0:
-        return 1.0  # nothing varies: nothing is left unexplained
-    design = np.column_stack([regressors, np.ones(target.size)])
-    coefficients, *_ = np.linalg.lstsq(design, target, rcond=None)
-    residual = target - design @ coefficients
-    return max(0.0, 1.0 - float(residual @ residual) / total)
-
-
-def walking_selectivity(fed_mv: np.ndarray, reference_mv: np.ndarray) -> dict[str, Any]:
-    """How much of each population's activity its own quantity explains, and the others.
-
-    Args:
-        fed_mv: (K, n_joints, 4) activities the populations had, indexed by
-            :class:`Proprioceptor`.
-        reference_mv: Same shape: the encoder applied to the quantities they should encode.
-
-    Returns:
-        Per population name: ``own_share`` (variance share explained by a linear fit on its
-        own reference quantity; min and mean over joints), ``crosstalk_share`` (the further
-        share explained by adding the other three; max and mean), and ``silent_joints``
-        (joints where it never varied); then ``min_own_share`` and ``max_crosstalk_share``
-        over all of them.
-    """
-    if fed_mv.shape != reference_mv.shape or fed_mv.ndim != 3 or fed_mv.shape[2] != 4:
-        raise ValueError(
-            f"fed_mv: expected (K, n_joints, 4) like reference_mv {reference_mv.shape}, got "
-            f"{fed_mv.shape}"
-        )
-    report: dict[str, Any] = {}
-    own_all, crosstalk_all = [], []
-    for population, name in POPULATION_NAMES.items():
-        own, crosstalk, silent = [], [], 0
-        for joint in range(fed_mv.shape[1]):
-            target = fed_mv[:, joint, population]
-            silent += int(np.ptp(target) == 0.0)
-            alone = _explained_share(target, reference_mv[:, joint, population : population + 1])
-            together = _explained_share(target, reference_mv[:, joint, :])
-            own.append(alone)
-            crosstalk.append(max(0.0, together - alone))
-        report[name] = {
-            "own_share_min": float(min(own)),
-            "own_share_mean": float(np.mean(own)),
-            "crosstalk_share_max": float(max(crosstalk)),
-            "crosstalk_share_mean": float(np.mean(crosstalk)),
-            "silent_joints": silent,
-        }
-        own_all += own
-        crosstalk_all += crosstalk
-    report["min_own_share"] = float(min(own_all))
-    report["max_crosstalk_share"] = float(max(crosstalk_all))
-    return report
-
-
-def record_walk(config: SnsProprioceptionConfig, seed: int) -> dict[str, Any]:
+def record_walk(check: WalkingCheck, seed: int) -> JointWalk:
     """Walk the Drosophibot walker and record its joints at every control step.
 
     Args:
-        config: A valid config with ``walk_s > 0``.
+        check: The walk, with ``walk_s > 0``.
         seed: The walk's generator seed.
 
     Returns:
-        ``angle_rad`` and ``velocity_rad_s`` (K, 18) as the sensors read them at each control
-        step after the warm-up, ``dt_s`` the control step, ``unstable`` (None or a message),
-        and the interface's proprioceptive gains.
+        The joints as the sensors read them at each control step after the warm-up, and
+        the walker's proprioceptive gains.
 
     Raises:
         ConfigError: If the walk goes unstable before it has recorded a single interval.
     """
     # Imported here: the body and the physics are needed only for this part of the run.
     from locomotor.experiments.sns_walk import SnsWalkConfig, prepare
-    from locomotor.sim.rates import Rates
 
-    duration = config.walk_warmup_s + config.walk_s
-    walk = SnsWalkConfig(duration=duration, warmup_s=config.walk_warmup_s,
-                         rates=Rates(physics_dt=1e-3, control_dt=1e-2, record_dt=1e-2))
+    walk = SnsWalkConfig(duration=check.walk_warmup_s + check.walk_s,
+                         warmup_s=check.walk_warmup_s, rates=check.rates)
     prepared = prepare(walk)
     result = prepared.loop.run(walk.duration, np.random.default_rng(seed))
     recording = result.recording
-    keep = recording.time >= config.walk_warmup_s - 1e-9
+    keep = recording.time >= check.walk_warmup_s - 1e-9
     if int(keep.sum()) < 3:
-        raise ConfigError(f"walk_s = {config.walk_s!r}: the walk recorded too few samples "
+        raise ConfigError(f"walk.walk_s = {check.walk_s!r}: the walk recorded too few samples "
                           f"({result.unstable})")
     gains = prepared.walker.interface.params
-    return {
-        "angle_rad": recording.joint_pos[keep],
-        "velocity_rad_s": recording.joint_vel[keep],
-        "dt_s": walk.rates.record_dt,
-        "unstable": None if result.unstable is None else str(result.unstable),
-        "angle_gain_mv_per_rad": gains.angle_gain_mv_per_rad,
-        "speed_gain_mv_per_rad_s": gains.speed_gain_mv_per_rad_s,
-        "range_mv": gains.range_mv,
-    }
-
-
-def walking_metrics(config: SnsProprioceptionConfig, walk: dict[str, Any]) -> dict[str, Any]:
-    """:func:`walking_selectivity` of a recorded walk (see the module docstring)."""
-    angle, velocity, dt = walk["angle_rad"], walk["velocity_rad_s"], walk["dt_s"]
-    params = ProprioceptionParams(
-        n_joints=angle.shape[1], angle_gain_mv_per_rad=walk["angle_gain_mv_per_rad"],
-        speed_gain_mv_per_rad_s=walk["speed_gain_mv_per_rad_s"], range_mv=walk["range_mv"],
+    return JointWalk(
+        angle_rad=recording.joint_pos[keep],
+        velocity_rad_s=recording.joint_vel[keep],
+        dt_s=walk.rates.record_dt,
+        unstable=None if result.unstable is None else str(result.unstable),
+        encoder=ProprioceptionSettings(angle_gain_mv_per_rad=gains.angle_gain_mv_per_rad,
+                                       speed_gain_mv_per_rad_s=gains.speed_gain_mv_per_rad_s,
+                                       range_mv=gains.range_mv),
     )
-    # Fed during each interval: the reading at its start; what the joint did: its mean.
-    fed = encode_proprioception(params, angle[:-1], velocity[:-1])
-    reference = encode_proprioception(
-        params, 0.5 * (angle[:-1] + angle[1:]), (angle[1:] - angle[:-1]) / dt
-    )
-    report = walking_selectivity(fed, reference)
-    lag = np.abs(0.5 * (angle[1:] - angle[:-1]))
-    noise = np.abs(velocity[:-1] - (angle[1:] - angle[:-1]) / dt)
-    return {
-        "selective": bool(
-            walk["unstable"] is None
-            and report["min_own_share"] >= config.min_walk_own_share
-            and report["max_crosstalk_share"] <= config.max_walk_crosstalk_share
-        ),
-        **report,
-        "min_walk_own_share": config.min_walk_own_share,
-        "max_walk_crosstalk_share": config.max_walk_crosstalk_share,
-        "angle_lag_rms_rad": float(np.sqrt(np.mean(lag**2))),
-        "velocity_vs_interval_mean_rms_rad_s": float(np.sqrt(np.mean(noise**2))),
-        "velocity_rms_rad_s": float(np.sqrt(np.mean(velocity**2))),
-        "n_intervals": int(fed.shape[0]),
-        "control_dt_s": dt,
-        "walk_s": config.walk_s,
-        "walk_warmup_s": config.walk_warmup_s,
-        "unstable": walk["unstable"],
-    }
 
 
 @dataclass(frozen=True, eq=False)
@@ -422,30 +192,30 @@ class ProprioceptionResult:
     """What :func:`evaluate` produced.
 
     Attributes:
-        metrics: JSON-ready metrics (``metrics.json``).
+        metrics: The metrics (``metrics.json``).
         protocol: The joint motion (:func:`joint_protocol`).
         populations_mv: (K, 4) activities, indexed by :class:`Proprioceptor`.
         present: (K, 4) bool, where each population's quantity is present.
-        walk: :func:`record_walk`'s recording, or None when ``walk_s`` is 0.
+        walk: :func:`record_walk`'s recording, or None when ``walk.walk_s`` is 0.
         config: The config it ran.
-        seed: The seed it ran with (recorded; it draws nothing).
+        seed: The seed it ran with.
     """
 
-    metrics: dict[str, Any]
+    metrics: ProprioceptionMetrics
     protocol: dict[str, np.ndarray]
     populations_mv: np.ndarray
     present: np.ndarray
-    walk: dict[str, Any] | None
+    walk: JointWalk | None
     config: SnsProprioceptionConfig
     seed: int
 
 
 def evaluate(config: SnsProprioceptionConfig, seed: int = 0) -> ProprioceptionResult:
-    """Encode the joint motion and check each population's selectivity (writes nothing).
+    """Encode the joint motion, walk, and measure each population's selectivity (no files).
 
     Args:
         config: The config (validated again here).
-        seed: Recorded only.
+        seed: The walk's seed.
 
     Returns:
         The result.
@@ -455,146 +225,32 @@ def evaluate(config: SnsProprioceptionConfig, seed: int = 0) -> ProprioceptionRe
     """
     checked_config(config, SnsProprioceptionConfig)
     seed = check_seed(seed)
-    params = config.encoder_params()
-    protocol = joint_protocol(config)
+    params = config.encoder.for_joints(1)
+    protocol = joint_protocol(config.motion, config.encoder.neutral_angle_rad)
     angle, velocity = protocol["angle_rad"], protocol["velocity_rad_s"]
     populations = encode_proprioception(params, angle[:, None], velocity[:, None])[:, 0, :]
-
-    excursion = protocol["excursion_rad"]
-    present = np.empty(populations.shape, dtype=bool)
-    present[:, Proprioceptor.EXTENSION_ANGLE] = excursion > 0.0
-    present[:, Proprioceptor.FLEXION_ANGLE] = excursion < 0.0
-    present[:, Proprioceptor.EXTENSION_SPEED] = velocity > 0.0
-    present[:, Proprioceptor.FLEXION_SPEED] = velocity < 0.0
-    report = selectivity(populations, present, config.tolerance_mv)
-    selective = all(entry["selective"] for entry in report.values())
-
-    range_mv, k_angle = config.range_mv, config.angle_gain_mv_per_rad
-    k_speed = config.speed_gain_mv_per_rad_s
-    per_speed = []
-    for index, _ in enumerate(config.speeds_rad_s):
-        rows = protocol["speed_index"] == index
-        speed = float(np.abs(velocity[rows]).max())
-        per_speed.append(
-            {
-                "speed_rad_s": speed,
-                "ramp_duration_s": config.amplitude_rad / speed,
-                "peak_mv": {
-                    name: float(populations[rows, population].max())
-                    for population, name in POPULATION_NAMES.items()
-                },
-                "expected_angle_peak_mv": min(k_angle * config.amplitude_rad, range_mv),
-                "expected_speed_peak_mv": min(k_speed * speed, range_mv),
-            }
-        )
-    speed_names = ("extension_speed", "flexion_speed")
-    speed_increasing = all(
-        later["peak_mv"][name] > earlier["peak_mv"][name]
-        for name in speed_names
-        for earlier, later in zip(per_speed, per_speed[1:], strict=False)
-    )
-    expected_error = max(
-        max(
-            abs(entry["peak_mv"][name] - entry["expected_angle_peak_mv"])
-            for name in ("extension_angle", "flexion_angle")
-        )
-        for entry in per_speed
-    )
-    expected_error = max(
-        expected_error,
-        max(
-            abs(entry["peak_mv"][name] - entry["expected_speed_peak_mv"])
-            for name in speed_names
-            for entry in per_speed
-        ),
-    )
-    consistency = float(np.abs(np.diff(angle) / config.dt_s - velocity[1:]).max())
-    crosstalk = [entry["max_absent_mv"] for entry in report.values()]
-    walk = record_walk(config, seed) if config.walk_s > 0 else None
-    walking = walking_metrics(config, walk) if walk is not None else None
-    metrics: dict[str, Any] = {
-        "experiment": EXPERIMENT_ID,
-        "seed": seed,
-        "passed": bool(selective and (walking is None or walking["selective"])),
-        "selective": bool(selective),
-        "walking": walking,
-        "max_crosstalk_mv": max(c for c in crosstalk if c is not None),
-        "tolerance_mv": config.tolerance_mv,
-        "speed_peaks_increase_with_speed": bool(speed_increasing),
-        "peak_vs_expected_max_error_mv": float(expected_error),
-        "velocity_vs_angle_difference_max_rad_s": consistency,
-        "populations": report,
-        "per_speed": per_speed,
-        "parameters": {
-            "dt_s": config.dt_s,
-            "neutral_angle_rad": config.neutral_angle_rad,
-            "amplitude_rad": config.amplitude_rad,
-            "hold_s": whole_steps(config.hold_s, config.dt_s) * config.dt_s,
-            "angle_gain_mv_per_rad": k_angle,
-            "speed_gain_mv_per_rad_s": k_speed,
-            "range_mv": range_mv,
-            "angle_saturation_rad": range_mv / k_angle,
-            "speed_saturation_rad_s": range_mv / k_speed,
-        },
-        "n_samples": int(angle.size),
-        "duration_s": float(protocol["time_s"][-1]),
-    }
-    return ProprioceptionResult(
-        metrics=metrics, protocol=protocol, populations_mv=populations, present=present,
-        walk=walk, config=config, seed=seed,
-    )
-
-
-def write_proprioception_plot(
-    result: ProprioceptionResult, config: SnsProprioceptionConfig, out_dir: Path
-) -> list[str]:
-    """Joint angle, velocity and the four population traces.
-
-    Args:
-        result: From :func:`evaluate`.
-        config: Its config (for the neutral angle).
-        out_dir: Folder to write the PNG to.
-
-    Returns:
-        The file names written.
-    """
-    from matplotlib.figure import Figure
-
-    time_s, protocol = result.protocol["time_s"], result.protocol
-    figure = Figure(figsize=(11, 8), layout="constrained")
-    axes = figure.subplots(4, 1, sharex=True)
-    axes[0].plot(time_s, protocol["angle_rad"], color="black")
-    axes[0].axhline(config.neutral_angle_rad, color="0.6", linestyle="--", linewidth=0.8,
-                    label="neutral")
-    axes[0].set_ylabel("joint angle (rad)")
-    axes[0].legend(fontsize=8, loc="upper right")
-    axes[1].plot(time_s, protocol["velocity_rad_s"], color="black")
-    axes[1].axhline(0.0, color="0.6", linestyle="--", linewidth=0.8)
-    axes[1].set_ylabel("velocity (rad/s)")
-    for ax, group in ((axes[2], (Proprioceptor.EXTENSION_ANGLE, Proprioceptor.FLEXION_ANGLE)),
-                      (axes[3], (Proprioceptor.EXTENSION_SPEED, Proprioceptor.FLEXION_SPEED))):
-        for population in group:
-            ax.plot(time_s, result.populations_mv[:, population],
-                    color=POPULATION_COLOURS[population],
-                    label=POPULATION_NAMES[population].replace("_", " "))
-        ax.set_ylim(-0.05 * config.range_mv, 1.05 * config.range_mv)
-        ax.set_ylabel("activity (mV)")
-        ax.legend(fontsize=8, loc="upper right")
-    axes[3].set_xlabel("time (s)")
-    verdict = "selective" if result.metrics["selective"] else "NOT selective"
-    axes[0].set_title(f"four proprioceptive populations ({verdict}; max cross-talk "
-                      f"{result.metrics['max_crosstalk_mv']:.3g} mV)")
-    figure.savefig(out_dir / "proprioception.png", dpi=120)
-    return ["proprioception.png"]
+    present = present_quantities(protocol["excursion_rad"], velocity)
+    check = config.walk
+    walk = record_walk(check, seed) if check.walk_s > 0 else None
+    walking = None if walk is None else walking_metrics(
+        walk, check.min_walk_own_share, check.max_walk_crosstalk_share, check.walk_s,
+        check.walk_warmup_s)
+    metrics = proprioception_metrics(protocol, populations, present, config.motion,
+                                     config.encoder, config.tolerance_mv, walking,
+                                     experiment=EXPERIMENT_ID, seed=seed)
+    return ProprioceptionResult(metrics=metrics, protocol=protocol, populations_mv=populations,
+                                present=present, walk=walk, config=config, seed=seed)
 
 
 def report(result: ProprioceptionResult, out_dir: Path | str) -> dict[str, Any]:
-    """Write a run's files into ``out_dir``: config.json, traces.npz, the plots, metrics.json.
+    """Write a run's files into ``out_dir``: config.json, traces.npz, the plot, metrics.json.
 
     Returns:
-        The metrics.
+        The metrics, as ``metrics.json`` holds them.
     """
     out_dir = start_run(out_dir, result.config, result.seed)
+    walk = {} if result.walk is None else {"walk_angle_rad": result.walk.angle_rad,
+                                           "walk_velocity_rad_s": result.walk.velocity_rad_s}
     np.savez_compressed(
         out_dir / "traces.npz",
         time_s=result.protocol["time_s"],
@@ -603,16 +259,9 @@ def report(result: ProprioceptionResult, out_dir: Path | str) -> dict[str, Any]:
         populations_mv=result.populations_mv,
         present=result.present,
         population_names=np.array(list(POPULATION_NAMES.values())),
-        **(
-            {}
-            if result.walk is None
-            else {
-                "walk_angle_rad": result.walk["angle_rad"],
-                "walk_velocity_rad_s": result.walk["velocity_rad_s"],
-            }
-        ),
+        **walk,
     )
-    write_proprioception_plot(result, result.config, out_dir)
+    write_proprioception_plot(result.protocol, result.populations_mv, result.metrics, out_dir)
     return write_metrics(out_dir, result.metrics)
 
 

@@ -56,13 +56,16 @@ from locomotor.neural.validation import (
     read_only,
     writable_array,
 )
+from locomotor.parameters import check_fields, param
 
 __all__ = [
     "DEFAULT_RANGE_MV",
     "ProprioceptionParams",
+    "ProprioceptionSettings",
     "Proprioceptor",
     "StrainFilterMethod",
     "StrainFilterParams",
+    "StrainFilterSettings",
     "encode_proprioception",
     "filter_strain",
     "proprioception_core",
@@ -144,6 +147,43 @@ class ProprioceptionParams:
         for name in ("angle_gain_mv_per_rad", "speed_gain_mv_per_rad_s"):
             object.__setattr__(self, name, _positive_values(name, getattr(self, name), n, "joint"))
         object.__setattr__(self, "range_mv", positive_float("range_mv", self.range_mv, "mV"))
+
+
+@dataclass(frozen=True)
+class ProprioceptionSettings:
+    """The proprioceptive encoder's settings that every joint shares, one number each.
+
+    A config holds these, each with its unit and range; :meth:`for_joints` builds the
+    per-joint :class:`ProprioceptionParams`. The defaults are that class's.
+
+    Attributes:
+        neutral_angle_rad: Neutral angle ``theta_neutral`` of every joint, rad.
+        angle_gain_mv_per_rad: ``k_angle``, mV per radian past the neutral angle.
+        speed_gain_mv_per_rad_s: ``k_speed``, mV per rad/s.
+        range_mv: Network range ``R``, mV: saturation of every population.
+    """
+
+    neutral_angle_rad: float = param(0.0, unit="rad")
+    angle_gain_mv_per_rad: float = param(40.0, unit="mV/rad", low=0.0, low_open=True)
+    speed_gain_mv_per_rad_s: float = param(10.0, unit="mV s/rad", low=0.0, low_open=True)
+    range_mv: float = param(DEFAULT_RANGE_MV, unit="mV", low=0.0, low_open=True)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    def for_joints(self, n_joints: int) -> ProprioceptionParams:
+        """The encoder of ``n_joints`` joints with these settings.
+
+        Raises:
+            ValueError: On a bad ``n_joints``.
+        """
+        return ProprioceptionParams(
+            n_joints=n_joints,
+            neutral_angle_rad=self.neutral_angle_rad,
+            angle_gain_mv_per_rad=self.angle_gain_mv_per_rad,
+            speed_gain_mv_per_rad_s=self.speed_gain_mv_per_rad_s,
+            range_mv=self.range_mv,
+        )
 
 
 def encode_proprioception(
@@ -278,6 +318,47 @@ class StrainFilterParams:
                 f"dt: expected <= tau_s = {self._min_tau_s!r} s with the euler method, got {dt!r}"
             )
         return dt / self.tau_s
+
+
+@dataclass(frozen=True)
+class StrainFilterSettings:
+    """The strain filter's settings that every channel shares, one number each.
+
+    A config holds these, each with its unit and range; :meth:`for_channels` builds the
+    per-channel :class:`StrainFilterParams`. The defaults are that class's.
+
+    Attributes:
+        tau_s: Adaptation time constant ``tau`` of eq. 6, s.
+        gain_mv: Gain from load units to mV; 1 keeps load units.
+        rectify: Clip the scaled response to ``[0, range_mv]`` (only loading, not
+            unloading, excites the afferent); if false it is signed and unbounded.
+        range_mv: Network range ``R``, mV (used only with ``rectify``).
+        method: Discretisation of the low-pass stage (``euler``: eq. 6 as written, or
+            ``exact``), see :class:`StrainFilterMethod`.
+    """
+
+    tau_s: float = param(0.1, unit="s", low=0.0, low_open=True)
+    gain_mv: float = param(1.0, unit="mV per load unit")
+    rectify: bool = False
+    range_mv: float = param(DEFAULT_RANGE_MV, unit="mV", low=0.0, low_open=True)
+    method: StrainFilterMethod = StrainFilterMethod.EULER
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        if not isinstance(self.rectify, bool):
+            raise ValueError(f"rectify = {self.rectify!r}: expected true or false")
+        object.__setattr__(self, "method", enum_member("method", StrainFilterMethod, self.method))
+
+    def for_channels(self, n_channels: int) -> StrainFilterParams:
+        """The filter of ``n_channels`` channels with these settings.
+
+        Raises:
+            ValueError: On a bad ``n_channels``.
+        """
+        return StrainFilterParams(
+            n_channels=n_channels, tau_s=self.tau_s, gain_mv=self.gain_mv,
+            rectify=self.rectify, range_mv=self.range_mv, method=self.method,
+        )
 
 
 def strain_state(
