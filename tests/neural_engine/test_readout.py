@@ -260,3 +260,39 @@ def test_bad_shapes_are_refused():
         random_readout(4, 1, np.random.default_rng(0), weight_range=(1.0, -1.0))
     with pytest.raises(ValueError, match="rng"):
         random_readout(4, 1, 0)  # type: ignore[arg-type]
+
+
+# --------------------------------------------------------------------------------------------
+# The learning rule's settings, as a config holds them
+# --------------------------------------------------------------------------------------------
+
+
+def test_settings_make_the_maps_random_readout_makes():
+    settings = ro.ReadoutSettings(eta=0.25, update="per_window", normalisation="power",
+                                  epsilon=0.01)
+    assert settings.update is ro.UpdateMode.PER_WINDOW
+    assert settings.normalisation is ro.Normalisation.POWER
+    made = settings.random_maps(64, ["a"], np.random.default_rng(3), reservoir_shape=(8, 8))
+    drawn = random_readout(64, ["a"], np.random.default_rng(3), eta=0.25, mode="per_window",
+                           normalisation="power", epsilon=0.01, reservoir_shape=(8, 8))
+    assert made.weights.tobytes() == drawn.weights.tobytes()
+    assert (made.eta, made.mode, made.normalisation, made.epsilon, made.reservoir_shape) == (
+        0.25, ro.UpdateMode.PER_WINDOW, ro.Normalisation.POWER, 0.01, (8, 8))
+    default = ro.ReadoutSettings()  # the paper's rule: eta 0.5 at every step
+    assert (default.eta, default.update) == (0.5, ro.UpdateMode.PER_STEP)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"eta": 0.0}, r"^eta = 0.0: expected a finite number > 0$"),
+        ({"eta": float("inf")}, r"^eta = inf: expected a finite number > 0$"),
+        ({"epsilon": -1e-3}, r"^epsilon = -0.001: expected a finite number >= 0$"),
+        ({"update": "sometimes"}, r"^update: expected one of \['per_step', 'per_window'\]"),
+        ({"normalisation": "l2"}, r"^normalisation: expected one of"),
+    ],
+)
+def test_bad_settings_are_refused_in_one_line(kwargs, message):
+    with pytest.raises(ValueError, match=message) as error:
+        ro.ReadoutSettings(**kwargs)
+    assert "\n" not in str(error.value)

@@ -13,7 +13,10 @@ from locomotor.neural.projections import LatticeMetric, lattice_distance
 from locomotor.neural.reservoir import ReservoirConfig, build_reservoir
 
 
-def build(seed=0, **overrides):
+def build(seed=0, shape=None, **overrides):
+    """A reservoir of ``ReservoirConfig(**overrides)``, ``shape`` its (rows, cols)."""
+    if shape is not None:
+        overrides.update(lattice_rows=shape[0], lattice_cols=shape[1])
     return build_reservoir(ReservoirConfig(**overrides), np.random.default_rng(seed))
 
 
@@ -133,7 +136,8 @@ def test_connection_counts_match_the_rule_over_seeds_of_the_paper_lattice():
 
 def test_a_rule_that_differs_is_detected():
     # The statistics test can fail: counts drawn with E->E at 0.2 miss the 0.3 expectation.
-    drawn = build(seed=3, shape=(40, 40), coefficients=((0.2, 0.2), (0.4, 0.1)))
+    drawn = build(seed=3, shape=(40, 40),
+                  coefficients=rs.ConnectionCoefficients(excitatory_to_excitatory=0.2))
     claimed = build(seed=3, shape=(40, 40))
     mean, variance = expected_classes(claimed)
     z = (observed_classes(drawn)[:-1] - mean[:-1]) / np.sqrt(variance[:-1])
@@ -261,46 +265,95 @@ def test_any_size_works():
 # --------------------------------------------------------------------------------------------
 
 
+def table(rows):
+    return rs.ConnectionCoefficients.from_table(rows)
+
+
 @pytest.mark.parametrize(
-    ("overrides", "field"),
+    ("overrides", "message"),
     [
-        ({"shape": (0, 8)}, r"shape\[0\]"),
-        ({"shape": (8, 0)}, r"shape\[1\]"),
-        ({"shape": 8}, "shape"),
-        ({"inhibitory_fraction": 1.5}, "inhibitory_fraction"),
-        ({"inhibitory_fraction": -0.1}, "inhibitory_fraction"),
-        ({"input_fraction": 1.01}, "input_fraction"),
-        ({"input_fraction": 0.0}, "input_fraction"),
-        ({"coefficients": ((0.3, 0.2), (0.4, -0.1))}, r"coefficients\[inhibitory -> inh"),
-        ({"coefficients": ((0.6, 0.2), (0.4, 0.1))}, r"coefficients\[excitatory -> exc.*1\.2"),
-        ({"coefficients": ((0.3, 0.2),)}, "coefficients"),
-        ({"weight_low": 2.0}, "weight_high"),
-        ({"weight_low": -0.5}, "weight_low"),
-        ({"tau_choices_ms": (5.0, -1.0)}, r"tau_choices_ms\[1\]"),
-        ({"tau_choices_ms": ()}, "tau_choices_ms"),
-        ({"input_scale": 0.0}, "input_scale"),
-        ({"weight_scale": math.nan}, "weight_scale"),
-        ({"dt_ms": 0.0}, "dt_ms"),
+        ({"lattice_rows": 0}, r"^lattice_rows = 0: expected an integer >= 1$"),
+        ({"lattice_cols": 2.5}, r"^lattice_cols = 2.5: expected an integer >= 1$"),
+        ({"lattice_cols": True}, r"^lattice_cols = True: expected an integer >= 1$"),
+        ({"inhibitory_fraction": 1.5},
+         r"^inhibitory_fraction = 1.5: expected a finite number in \[0, 1\]$"),
+        ({"inhibitory_fraction": -0.1}, r"^inhibitory_fraction = -0.1: expected .* in \[0, 1\]"),
+        ({"input_fraction": 1.01}, r"^input_fraction = 1.01: expected .* in \(0, 1\]$"),
+        ({"input_fraction": 0.0}, r"^input_fraction = 0.0: expected a finite number in \(0, 1\]$"),
+        ({"input_weight": math.inf}, r"^input_weight = inf: expected a finite number$"),
+        ({"weight_low": 2.0}, r"^weight_high = 1.5: expected a value >= weight_low = 2.0$"),
+        ({"weight_low": -0.5}, r"^weight_low = -0.5: expected a finite number > 0$"),
+        ({"tau_choices_ms": (5.0, -1.0)},
+         r"^tau_choices_ms = \(5.0, -1.0\): expected a finite number > 0 ms$"),
+        ({"tau_choices_ms": ()}, r"^tau_choices_ms = \(\): expected at least one time constant$"),
+        ({"readout_tau_choices_ms": (0.0,)}, r"^readout_tau_choices_ms = \(0.0,\): expected"),
+        ({"input_scale": 0.0}, r"^input_scale = 0.0: expected a finite number > 0 mV/ms$"),
+        ({"weight_scale": math.nan}, r"^weight_scale = nan: expected a finite number > 0 mV/ms$"),
+        ({"dt_ms": 0.0}, r"^dt_ms = 0.0: expected a finite number > 0 ms$"),
+        ({"coefficients": ((0.3, 0.2), (0.4, 0.1))}, r"^coefficients = .*: expected a "
+                                                      "ConnectionCoefficients$"),
+        ({"kernel": (1.0, 2.0)}, r"^kernel = \(1.0, 2.0\): expected a SteppedKernel$"),
         ({"method": "rk4"}, "method"),
         ({"readout_filter": "boxcar"}, "readout_filter"),
     ],
 )
-def test_bad_config_names_the_field(overrides, field):
-    with pytest.raises(ValueError, match=field):
+def test_bad_config_is_refused_in_one_line_naming_key_value_and_range(overrides, message):
+    with pytest.raises(ValueError, match=message) as error:
         ReservoirConfig(**overrides)
+    assert "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize(
+    ("coefficients", "message"),
+    [
+        (((0.3, 0.2), (0.4, -0.1)),
+         r"^inhibitory_to_inhibitory = -0.1: expected a finite number in \[0, 1\]$"),
+        (((0.3, 0.2),), r"^coefficients = .*: expected a 2 x 2 table"),
+    ],
+)
+def test_a_bad_coefficient_table_names_the_pair(coefficients, message):
+    with pytest.raises(ValueError, match=message):
+        table(coefficients)
+
+
+def test_c_times_the_kernel_peak_must_be_a_probability():
+    # The kernel peaks at 2, so C = 0.6 would connect a neighbouring pair with P = 1.2.
+    with pytest.raises(ValueError, match=r"^coefficients.excitatory_to_excitatory = 0.6: "
+                                         r"expected C \* k_max <= 1.*gives 1.2\)$"):
+        ReservoirConfig(coefficients=table(((0.6, 0.2), (0.4, 0.1))))
+    flat = rs.SteppedKernel(values=(1.0, 0.5))  # with k <= 1 the same C is a probability
+    assert ReservoirConfig(coefficients=table(((0.6, 0.2), (0.4, 0.1))), kernel=flat)
+
+
+def test_the_coefficient_table_round_trips_and_is_the_papers():
+    assert rs.ConnectionCoefficients().table().tolist() == [list(r) for r in rs.MAASS_COEFFICIENTS]
+    assert table(rs.MAASS_COEFFICIENTS) == rs.ConnectionCoefficients()
+
+
+def test_numbers_become_plain_python_numbers():
+    # The compiled step is specialised on the type of dt: an int or a numpy float given
+    # here must reach it as the float the default is.
+    config = ReservoirConfig(lattice_rows=np.int64(4), dt_ms=np.float32(1.5), input_scale=7,
+                             tau_choices_ms=[5, 10])
+    assert type(config.lattice_rows) is int and type(config.dt_ms) is float
+    assert type(config.input_scale) is float
+    assert config.tau_choices_ms == (5.0, 10.0) and type(config.tau_choices_ms[0]) is float
+    assert config.shape == (4, 8) and config.n_neurons == 32
 
 
 def test_bad_kernel_and_calls_are_refused():
-    with pytest.raises(ValueError, match="radii"):
+    with pytest.raises(ValueError, match=r"^radii = \(2.0, 1.0\): expected strictly ascending"):
         rs.SteppedKernel(radii=(2.0, 1.0), values=(1.0, 1.0))
-    with pytest.raises(ValueError, match="values"):
+    with pytest.raises(ValueError, match=r"^values = \(1.0, 2.0\): expected one value per radius"):
         rs.SteppedKernel(radii=(1.0,), values=(1.0, 2.0))
-    with pytest.raises(ValueError, match="values"):
+    with pytest.raises(ValueError, match=r"^values = \(-1.0, 1.0\): expected a finite .* >= 0$"):
         rs.SteppedKernel(values=(-1.0, 1.0))
+    with pytest.raises(ValueError, match=r"^radii = \(-1.0, 2.0\): expected .* >= 0 lattice sp"):
+        rs.SteppedKernel(radii=(-1.0, 2.0))
     with pytest.raises(ValueError, match="rng"):
         build_reservoir(ReservoirConfig(), 0)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="config"):
-        build_reservoir({"shape": (8, 8)}, np.random.default_rng(0))  # type: ignore[arg-type]
+        build_reservoir({"lattice_rows": 8}, np.random.default_rng(0))  # type: ignore[arg-type]
     reservoir = build()
     with pytest.raises(ValueError, match="n_steps"):
         reservoir.run(5.0, 0)

@@ -44,6 +44,7 @@ import numpy.typing as npt
 
 from locomotor.neural.validation import (
     count,
+    declared_numbers,
     enum_member,
     finite_float,
     float_array,
@@ -51,12 +52,14 @@ from locomotor.neural.validation import (
     non_negative_float,
     positive_float,
 )
+from locomotor.parameters import check_fields, param
 
 __all__ = [
     "FILE_FORMAT",
     "FILE_VERSION",
     "Normalisation",
     "ReadoutMaps",
+    "ReadoutSettings",
     "UpdateMode",
     "load_readout",
     "random_readout",
@@ -377,6 +380,52 @@ def random_readout(
         epsilon,
         reservoir_shape,
     )
+
+
+@dataclass(frozen=True)
+class ReadoutSettings:
+    """How read-out maps learn: the LMS rule's parameters (Arena eq. 6, module docstring).
+
+    Attributes:
+        eta: Learning rate (paper: 0.5); with FAN_IN or POWER stable below 2.
+        update: When the weights change: at every step (eq. 6) or once per window.
+        normalisation: Scaling of the LMS step.
+        epsilon: Regulariser of the POWER normalisation's ``|z|^2``.
+    """
+
+    eta: float = param(0.5, low=0.0, low_open=True)
+    update: UpdateMode = UpdateMode.PER_STEP
+    normalisation: Normalisation = Normalisation.FAN_IN
+    epsilon: float = param(1e-3, low=0.0)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        declared_numbers(self)
+        object.__setattr__(self, "update", enum_member("update", UpdateMode, self.update))
+        normalisation = enum_member("normalisation", Normalisation, self.normalisation)
+        object.__setattr__(self, "normalisation", normalisation)
+
+    def random_maps(
+        self,
+        n_inputs: int,
+        names: Sequence[str] | int,
+        rng: np.random.Generator,
+        *,
+        weight_range: tuple[float, float] = (-1.0, 1.0),
+        reservoir_shape: tuple[int, ...] | None = None,
+    ) -> ReadoutMaps:
+        """Read-out maps that learn so, their weights drawn as :func:`random_readout` draws.
+
+        Args:
+            n_inputs: Number of synaptic outputs (the reservoir's neurons).
+            names: Map names, or a number of maps.
+            rng: Source of randomness.
+            weight_range: ``(low, high)`` of the initial weights.
+            reservoir_shape: Lattice shape, recorded in saved files.
+        """
+        return random_readout(n_inputs, names, rng, weight_range=weight_range, eta=self.eta,
+                              mode=self.update, normalisation=self.normalisation,
+                              epsilon=self.epsilon, reservoir_shape=reservoir_shape)
 
 
 def load_readout(

@@ -74,6 +74,7 @@ lattice, so the window of a given input is the same every time it is run.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -87,16 +88,17 @@ from locomotor.neural import synapses as sy
 from locomotor.neural.projections import LatticeMetric, Projection, lattice, lattice_distance
 from locomotor.neural.validation import (
     count,
+    declared_numbers,
     enum_member,
     finite_float,
     generator,
-    positive_float,
-    probability,
     read_only,
 )
+from locomotor.parameters import check_fields, param
 
 __all__ = [
     "MAASS_COEFFICIENTS",
+    "ConnectionCoefficients",
     "NeuronType",
     "ReadoutFilter",
     "Reservoir",
@@ -140,6 +142,48 @@ E->E 0.3, E->I 0.2, I->E 0.4, I->I 0.1 (Arena et al. 2017, table in section 3.3)
 
 
 @dataclass(frozen=True)
+class ConnectionCoefficients:
+    """The table ``C[pre][post]`` of the connection rule (Maass et al. 2002), one field a pair.
+
+    Each is a probability; the product ``C k`` with the kernel's peak must stay one too
+    (checked by :class:`ReservoirConfig`, which knows the kernel).
+
+    Attributes:
+        excitatory_to_excitatory: ``C`` of an excitatory -> excitatory pair (paper: 0.3).
+        excitatory_to_inhibitory: ``C`` of an excitatory -> inhibitory pair (paper: 0.2).
+        inhibitory_to_excitatory: ``C`` of an inhibitory -> excitatory pair (paper: 0.4).
+        inhibitory_to_inhibitory: ``C`` of an inhibitory -> inhibitory pair (paper: 0.1).
+    """
+
+    excitatory_to_excitatory: float = param(MAASS_COEFFICIENTS[0][0], low=0.0, high=1.0)
+    excitatory_to_inhibitory: float = param(MAASS_COEFFICIENTS[0][1], low=0.0, high=1.0)
+    inhibitory_to_excitatory: float = param(MAASS_COEFFICIENTS[1][0], low=0.0, high=1.0)
+    inhibitory_to_inhibitory: float = param(MAASS_COEFFICIENTS[1][1], low=0.0, high=1.0)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        declared_numbers(self)
+
+    @classmethod
+    def from_table(cls, table: npt.ArrayLike) -> ConnectionCoefficients:
+        """The coefficients of a 2 x 2 table ``[pre][post]``, (excitatory, inhibitory) order.
+
+        Raises:
+            ValueError: On a table of another shape or a value that is no probability.
+        """
+        array = np.asarray(table, dtype=float)
+        if array.shape != (2, 2):
+            raise ValueError(f"coefficients = {table!r}: expected a 2 x 2 table [pre][post] "
+                             f"(excitatory, inhibitory), got shape {array.shape}")
+        return cls(*(float(c) for c in array.ravel()))
+
+    def table(self) -> np.ndarray:
+        """(2, 2) ``C[pre][post]``, indexed by :class:`NeuronType`."""
+        return np.array([[self.excitatory_to_excitatory, self.excitatory_to_inhibitory],
+                         [self.inhibitory_to_excitatory, self.inhibitory_to_inhibitory]])
+
+
+@dataclass(frozen=True)
 class SteppedKernel:
     """Piecewise-constant distance kernel ``k(d) = values[m]`` for the first ``d <= radii[m]``.
 
@@ -148,27 +192,26 @@ class SteppedKernel:
     the product ``C k`` must stay in [0, 1] (checked by :class:`ReservoirConfig`).
 
     Attributes:
-        radii: Outer radius of each distance class, ascending, >= 0 (lattice spacings).
-        values: ``k`` inside each class, >= 0.
+        radii: Outer radius of each distance class, strictly ascending, in lattice spacings.
+        values: ``k`` inside each class, one per radius.
     """
 
-    radii: tuple[float, ...] = (1.0, 2.0)
-    values: tuple[float, ...] = (2.0, 1.0)
+    radii: tuple[float, ...] = param((1.0, 2.0), unit="lattice spacings", low=0.0)
+    values: tuple[float, ...] = param((2.0, 1.0), low=0.0)
 
     def __post_init__(self) -> None:
-        radii = tuple(finite_float(f"radii[{m}]", r) for m, r in enumerate(self.radii))
-        values = tuple(finite_float(f"values[{m}]", v) for m, v in enumerate(self.values))
+        object.__setattr__(self, "radii", tuple(self.radii))
+        object.__setattr__(self, "values", tuple(self.values))
+        check_fields(self)
+        declared_numbers(self)
+        radii, values = self.radii, self.values
         if not radii or len(radii) != len(values):
             raise ValueError(
-                f"values: expected one value per radius ({len(radii)} radii, at least one), "
-                f"got {len(values)}"
+                f"values = {values!r}: expected one value per radius ({len(radii)} radii, at "
+                "least one)"
             )
-        if radii[0] < 0.0 or any(b <= a for a, b in zip(radii, radii[1:], strict=False)):
-            raise ValueError(f"radii: expected ascending distances >= 0, got {self.radii!r}")
-        if any(v < 0.0 for v in values):
-            raise ValueError(f"values: expected multipliers >= 0, got {self.values!r}")
-        object.__setattr__(self, "radii", radii)
-        object.__setattr__(self, "values", values)
+        if any(b <= a for a, b in zip(radii, radii[1:], strict=False)):
+            raise ValueError(f"radii = {radii!r}: expected strictly ascending distances")
 
     @property
     def n_classes(self) -> int:
@@ -211,19 +254,21 @@ class ReservoirConfig:
     """Parameters of the mushroom-body reservoir (defaults: Arena et al. 2017, section 3.3).
 
     Attributes:
-        shape: ``(rows, cols)`` of the lattice, each >= 1.
+        lattice_rows: Rows of the lattice (paper: 8).
+        lattice_cols: Columns of the lattice (paper: 8).
         inhibitory_fraction: Share of inhibitory neurons; ``round(f n)`` of them, placed at
             random (the paper's "about 10%": 6 of 64).
-        input_fraction: Share of lattice neurons the input layer drives, > 0; ``round(f n)``
-            of them (at least one), placed at random (the paper's 15%: 10 of 64).
+        input_fraction: Share of lattice neurons the input layer drives; ``round(f n)`` of
+            them (at least one), placed at random (the paper's 15%: 10 of 64).
         input_weight: Weight of the input connections (paper: 1).
         weight_low: Lower bound of ``|W|`` of the lattice synapses (paper: 0.5).
-        weight_high: Upper bound of ``|W|`` (paper: 1.5).
+        weight_high: Upper bound of ``|W|`` (paper: 1.5), at least ``weight_low``.
         tau_choices_ms: Time constants drawn uniformly per lattice synapse (paper: 5, 10,
-            30, 50 ms).
+            30, 50 ms), at least one.
         readout_tau_choices_ms: Time constants drawn per lattice neuron for its synapse onto
             the output neurons (the same set: the paper uses eq. 3 for those synapses too).
-        coefficients: ``C[pre][post]``, (excitatory, inhibitory) order; each in [0, 1].
+        coefficients: ``C[pre][post]`` of the connection rule; each ``C`` times the
+            kernel's peak must be a probability.
         kernel: Distance kernel ``k`` (Arena eq. 5).
         metric: Grid distance (Euclidean, as Maass et al.; see the module docstring).
         torus: Wrap the lattice around both axes (paper: toroidal boundary conditions).
@@ -245,86 +290,72 @@ class ReservoirConfig:
         readout_filter: How spikes become the synaptic outputs ``z``.
     """
 
-    shape: tuple[int, int] = (8, 8)
-    inhibitory_fraction: float = 0.1
-    input_fraction: float = 0.15
-    input_weight: float = 1.0
-    weight_low: float = 0.5
-    weight_high: float = 1.5
-    tau_choices_ms: tuple[float, ...] = (5.0, 10.0, 30.0, 50.0)
-    readout_tau_choices_ms: tuple[float, ...] = (5.0, 10.0, 30.0, 50.0)
-    coefficients: tuple[tuple[float, float], tuple[float, float]] = MAASS_COEFFICIENTS
+    lattice_rows: int = param(8, low=1, integer=True)
+    lattice_cols: int = param(8, low=1, integer=True)
+    inhibitory_fraction: float = param(0.1, low=0.0, high=1.0)
+    input_fraction: float = param(0.15, low=0.0, high=1.0, low_open=True)
+    input_weight: float = param(1.0)
+    weight_low: float = param(0.5, low=0.0, low_open=True)
+    weight_high: float = param(1.5, low=0.0, low_open=True)
+    tau_choices_ms: tuple[float, ...] = param((5.0, 10.0, 30.0, 50.0), unit="ms", low=0.0,
+                                              low_open=True)
+    readout_tau_choices_ms: tuple[float, ...] = param((5.0, 10.0, 30.0, 50.0), unit="ms",
+                                                      low=0.0, low_open=True)
+    coefficients: ConnectionCoefficients = field(default_factory=ConnectionCoefficients)
     kernel: SteppedKernel = field(default_factory=SteppedKernel)
     metric: LatticeMetric = LatticeMetric.EUCLIDEAN
     torus: bool = True
-    input_scale: float = 7.5
-    weight_scale: float = 20.0
-    dt_ms: float = 1.5
+    input_scale: float = param(7.5, unit="mV/ms", low=0.0, low_open=True)
+    weight_scale: float = param(20.0, unit="mV/ms", low=0.0, low_open=True)
+    dt_ms: float = param(1.5, unit="ms", low=0.0, low_open=True)
     method: iz.IzhikevichMethod = iz.IzhikevichMethod.HALF_STEP_V_CLIPPED
     cell: iz.IzhikevichPreset = iz.IzhikevichPreset.ARENA_CLASS_1
     readout_filter: ReadoutFilter = ReadoutFilter.SUMMED_ALPHA
 
     def __post_init__(self) -> None:
-        try:
-            rows, cols = self.shape
-        except (TypeError, ValueError):
-            raise ValueError(f"shape: expected (rows, cols), got {self.shape!r}") from None
-        object.__setattr__(self, "shape", (count("shape[0]", rows), count("shape[1]", cols)))
-        for name in ("inhibitory_fraction", "input_fraction"):
-            object.__setattr__(self, name, probability(name, getattr(self, name)))
-        if self.input_fraction == 0.0:
-            raise ValueError(
-                "input_fraction: expected a share > 0 (the input must reach the lattice), "
-                "got 0.0"
-            )
-        object.__setattr__(self, "input_weight", finite_float("input_weight", self.input_weight))
-        low = positive_float("weight_low", self.weight_low)
-        high = positive_float("weight_high", self.weight_high)
-        if high < low:
-            raise ValueError(f"weight_high: expected a value >= weight_low = {low!r}, got {high!r}")
-        object.__setattr__(self, "weight_low", low)
-        object.__setattr__(self, "weight_high", high)
         for name in ("tau_choices_ms", "readout_tau_choices_ms"):
-            choices = tuple(getattr(self, name))
-            if not choices:
-                raise ValueError(f"{name}: expected at least one time constant, got none")
-            checked = tuple(positive_float(f"{name}[{m}]", t) for m, t in enumerate(choices))
-            object.__setattr__(self, name, checked)
-        if not isinstance(self.kernel, SteppedKernel):
-            raise ValueError(f"kernel: expected a SteppedKernel, got {self.kernel!r}")
-        table = np.asarray(self.coefficients, dtype=float)
-        if table.shape != (2, 2):
-            raise ValueError(
-                f"coefficients: expected a 2 x 2 table [pre][post] (excitatory, inhibitory), "
-                f"got shape {table.shape}"
-            )
-        for pre in NeuronType:
-            for post in NeuronType:
-                name = f"coefficients[{pre.name.lower()} -> {post.name.lower()}]"
-                value = probability(name, table[pre, post])
-                # P = C k must be a probability where k peaks, or the rule is no rule.
-                if value * self.kernel.peak > 1.0:
-                    raise ValueError(
-                        f"{name}: expected C * k_max to be a connection probability in [0, 1], "
-                        f"got {value!r} * {self.kernel.peak!r} = {value * self.kernel.peak!r}"
-                    )
-        object.__setattr__(
-            self, "coefficients", tuple(tuple(float(c) for c in row) for row in table)
-        )
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        check_fields(self)
+        declared_numbers(self)
+        if self.weight_high < self.weight_low:
+            raise ValueError(f"weight_high = {self.weight_high!r}: expected a value >= "
+                             f"weight_low = {self.weight_low!r}")
+        for name in ("tau_choices_ms", "readout_tau_choices_ms"):
+            if not getattr(self, name):
+                raise ValueError(f"{name} = (): expected at least one time constant")
+        for name, kind in (("coefficients", ConnectionCoefficients), ("kernel", SteppedKernel)):
+            if not isinstance(getattr(self, name), kind):
+                raise ValueError(f"{name} = {getattr(self, name)!r}: expected a "
+                                 f"{kind.__name__}")
+        self._check_connection_probabilities()
         object.__setattr__(self, "metric", enum_member("metric", LatticeMetric, self.metric))
         object.__setattr__(self, "torus", bool(self.torus))
-        for name in ("input_scale", "weight_scale"):
-            object.__setattr__(self, name, positive_float(name, getattr(self, name)))
-        object.__setattr__(self, "dt_ms", positive_float("dt_ms", self.dt_ms, unit="ms"))
         object.__setattr__(self, "method", enum_member("method", iz.IzhikevichMethod, self.method))
         object.__setattr__(self, "cell", enum_member("cell", iz.IzhikevichPreset, self.cell))
         readout_filter = enum_member("readout_filter", ReadoutFilter, self.readout_filter)
         object.__setattr__(self, "readout_filter", readout_filter)
 
+    def _check_connection_probabilities(self) -> None:
+        """``P = C k`` must be a probability where ``k`` peaks, or the rule is no rule."""
+        peak = self.kernel.peak
+        for field_ in dataclasses.fields(self.coefficients):
+            value = getattr(self.coefficients, field_.name)
+            if value * peak > 1.0:
+                raise ValueError(
+                    f"coefficients.{field_.name} = {value!r}: expected C * k_max <= 1, a "
+                    f"connection probability (k_max = {peak!r}, the kernel's peak, gives "
+                    f"{value * peak!r})"
+                )
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, cols)`` of the lattice."""
+        return (self.lattice_rows, self.lattice_cols)
+
     @property
     def n_neurons(self) -> int:
         """Number of lattice neurons, ``rows * cols``."""
-        return self.shape[0] * self.shape[1]
+        return self.lattice_rows * self.lattice_cols
 
     @property
     def n_inhibitory(self) -> int:
@@ -362,7 +393,7 @@ def connection_probabilities(config: ReservoirConfig, inhibitory: npt.ArrayLike)
     distance = lattice_distance(
         config.shape, sites[:, None], sites[None, :], torus=config.torus, metric=config.metric
     )
-    table = np.asarray(config.coefficients)
+    table = config.coefficients.table()
     probabilities = table[types[:, None], types[None, :]] * config.kernel(distance)
     np.fill_diagonal(probabilities, 0.0)
     return probabilities
@@ -591,7 +622,7 @@ def build_reservoir(config: ReservoirConfig, rng: np.random.Generator) -> Reserv
         unit_kernel,
         rng,
         types=types,
-        coefficients=np.asarray(config.coefficients) * peak,
+        coefficients=config.coefficients.table() * peak,
         torus=config.torus,
         metric=config.metric,
     )

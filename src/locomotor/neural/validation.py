@@ -8,6 +8,7 @@ scalars and 0-d arrays included; the integer checks take Python and numpy intege
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping
 from enum import Enum
@@ -17,6 +18,8 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
+from locomotor.parameters import bounds_of
+
 __all__ = [
     "IntegrationDiverged",
     "broadcast_finite",
@@ -25,6 +28,7 @@ __all__ = [
     "count",
     "current_2d",
     "currents_3d",
+    "declared_numbers",
     "enum_member",
     "finite_float",
     "finite_signal",
@@ -248,6 +252,30 @@ def coerce_fields(instance: object, check: Callable[[str, object], object], *nam
     """
     for name in names:
         object.__setattr__(instance, name, check(name, getattr(instance, name)))
+
+
+def declared_numbers(instance: object) -> None:
+    """Make every declared field of a frozen dataclass a plain ``int`` or ``float``.
+
+    For ``__post_init__``, after :func:`locomotor.parameters.check_fields` accepted the
+    values: a numpy scalar or an ``int`` given for a float field becomes a Python float (the
+    compiled kernels are specialised on the type of what they receive), an integer field's
+    value a Python int; a tuple item by item, None left as it is.
+
+    Args:
+        instance: The dataclass instance being initialised.
+    """
+    for field in dataclasses.fields(instance):  # type: ignore[arg-type]
+        bounds = bounds_of(field)
+        if bounds is None:
+            continue
+        plain = int if bounds.integer else float
+        value = getattr(instance, field.name)
+        if isinstance(value, tuple):
+            value = tuple(plain(item) for item in value)
+        elif value is not None:
+            value = plain(value)
+        object.__setattr__(instance, field.name, value)
 
 
 # --------------------------------------------------------------------------------------------
