@@ -97,7 +97,7 @@ def configs(duration: float) -> tuple:
     Drosophibot's 10 ms control step spans 10 physics steps, like the fly's 1 ms: its walk
     is 10 times longer for as many steps.
     """
-    return (HexapodCpgConfig(duration=duration, warmup_s=0.0).resolved(),
+    return (HexapodCpgConfig(duration=duration, warmup_s=0.0),
             walknet.WalknetConfig(duration=duration, warmup_s=0.0),
             sns_walk.SnsWalkConfig(duration=10 * duration, warmup_s=0.0))
 

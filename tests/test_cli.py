@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from locomotor.cli import main
+from locomotor.control.cpg_walker import CpgMotorParams
 from locomotor.experiments import hexapod_cpg
 
 WALL_CLOCK_KEYS = {"wall_seconds", "real_time_factor", "compile_seconds"}
@@ -43,8 +44,8 @@ def test_run_writes_metrics_config_series_and_plots(tmp_path, capsys):
     config = json.loads((out / "config.json").read_text())
     # The resolved config: body defaults filled in, overrides applied.
     assert config["config"]["duration"] == 1.5
-    assert config["config"]["period_s"] == 0.1
-    assert config["config"]["physics_dt"] == 1e-4
+    assert config["config"]["walker"]["period_s"] == 0.1
+    assert config["config"]["rates"]["physics_dt"] == 1e-4
     with np.load(out / "timeseries.npz") as series:
         assert series["foot_contact"].shape[1] == 6
         assert series["joint_pos"].shape[1] == 18
@@ -722,7 +723,8 @@ def test_a_cpg_that_cannot_be_integrated_is_refused_by_name_before_anything_is_w
 
 def test_a_cpg_at_the_edge_of_its_range_still_runs():
     # The check refuses divergence only: a strong coupling that integrates is accepted.
-    config = hexapod_cpg.HexapodCpgConfig(coupling=5.0, duration=0.3, warmup_s=0.1)
+    config = hexapod_cpg.HexapodCpgConfig(walker=CpgMotorParams(coupling=5.0), duration=0.3,
+                                          warmup_s=0.1)
     hexapod_cpg.check_cpg_stays_finite(hexapod_cpg.prepare(config), seed=0)
 
 
@@ -862,12 +864,12 @@ def test_a_runs_config_json_runs_it_again_bit_for_bit(tmp_path, capsys):
     assert code == 0, err
     written = json.loads((other / "config.json").read_text())
     assert written["seed"] == 5 and written["config"]["duration"] == 0.5
-    assert written["config"]["gait"] == "tetrapod"
+    assert written["config"]["walker"]["gait"] == "tetrapod"
 
 
 @pytest.mark.parametrize(("text", "message"), [
     ("{broken", "expected a JSON config"),
-    ('{"config": {"gait": "gallop"}, "seed": 0}',
+    ('{"config": {"walker": {"gait": "gallop"}}, "seed": 0}',
      "gait = 'gallop': expected one of ['tripod', 'tetrapod', 'wave']"),
     ('{"config": {"speed": 1}, "seed": 0}', "speed: HexapodCpgConfig has no key 'speed'"),
 ])

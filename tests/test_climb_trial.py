@@ -21,7 +21,7 @@ def trial():
                                             step_distance=EDGE))
     loop = prepared.loop
     sensor = ClimbSensor(loop.model, loop.index, loop.units, StepEdge(EDGE, HEIGHT, 8e-4, 1e-4))
-    config = TrialConfig(period_s=prepared.config.period_s, attempt_cycles=2.0, max_events=4)
+    config = TrialConfig(period_s=prepared.resolved.walker.period_s, attempt_cycles=2.0, max_events=4)
     return ClimbTrial(loop, sensor, config)
 
 

@@ -3,21 +3,22 @@
 import numpy as np
 import pytest
 
+from locomotor.control.cpg_walker import CpgMotorParams
 from locomotor.control.gaits import Gait
 from locomotor.experiments.hexapod_cpg import (
     BodyName,
     HexapodCpgConfig,
     HexapodCpgStepConfig,
-    gait_metrics,
+    measure,
     prepare,
 )
 
 
-def walk(seed=0, **overrides):
-    prepared = prepare(HexapodCpgConfig(**overrides))
+def walk(seed=0, gait=Gait.TRIPOD, **overrides):
+    prepared = prepare(HexapodCpgConfig(walker=CpgMotorParams(gait=gait), **overrides))
     result = prepared.loop.run(prepared.config.duration, np.random.default_rng(seed))
     assert result.unstable is None
-    return gait_metrics(prepared, result)
+    return measure(prepared, result).as_dict()
 
 
 def test_fly_tripod_walks_ten_seconds():
@@ -39,11 +40,11 @@ def test_fly_tripod_walks_ten_seconds():
 def test_walk_metrics_fail_legs_that_stop_stepping():
     prepared = prepare(HexapodCpgConfig(duration=2.5))
     result = prepared.loop.run(prepared.config.duration, np.random.default_rng(0))
-    clean = gait_metrics(prepared, result)
+    clean = measure(prepared, result).as_dict()
     contacts = result.recording.foot_contact
     contacts[:, 5] = False  # R3 as if it never touched down
     contacts[:, 1] = True  # L2, the other middle leg of its tripod, stuck in stance
-    broken = gait_metrics(prepared, result)
+    broken = measure(prepared, result).as_dict()
     # A leg stuck in stance never touches down either: neither leg steps.
     assert broken["legs_without_touchdowns"] == ["L2", "R3"]
     assert broken["leg_phase_error"]["L2"] == broken["leg_phase_error"]["R3"] == 0.5
@@ -88,7 +89,7 @@ def test_drosophibot_walks():
 def test_unadapted_walker_does_not_climb_the_paper_step():
     prepared = prepare(HexapodCpgStepConfig(duration=3.0))
     result = prepared.loop.run(prepared.config.duration, np.random.default_rng(0))
-    metrics = gait_metrics(prepared, result)
+    metrics = measure(prepared, result).as_dict()
     assert metrics["step_height_m"] == pytest.approx(0.9e-3)
     assert not metrics["climbed"]
     assert metrics["max_x_m"] < metrics["step_distance_m"] + 3.2e-3

@@ -21,6 +21,8 @@ swings for 1/6 of it) with the same motor layer.
 
 ``bias`` and ``gain`` are plain arrays on the controller, read every step, so
 they can be changed while it runs: that is what motor learning modulates.
+:class:`CpgMotorParams` describes a walker by its motor profile instead (amplitudes
+and offsets in degrees, one value per leg pair) and derives the arrays from it.
 """
 
 from __future__ import annotations
@@ -31,14 +33,16 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
-from locomotor.control.gaits import Gait, hexapod_tree
+from locomotor.bodies.legs import JOINT_NAMES
+from locomotor.control.gaits import LEG_ORDER, Gait, hexapod_tree
 from locomotor.neural.arena import ArenaNetworkParams, random_state, step_inplace
 from locomotor.neural.integrators import Integrator
+from locomotor.parameters import check_fields, param
 from locomotor.sim.observation import Observation
 
 STANCE, SWING = 0, 1
-N_LEGS, N_JOINTS = len(LEG_NAMES), len(JOINT_NAMES)
+# Six leg cells coupled along the hexapod tree: the walker is a hexapod's by nature.
+N_LEGS, N_JOINTS = len(LEG_ORDER), len(JOINT_NAMES)
 
 RAMP, BUMP = 0, 1
 _WAVEFORMS = np.array([RAMP, BUMP, BUMP], dtype=np.int64)
@@ -72,21 +76,19 @@ class CpgWalkerParams:
     """
 
     gait: Gait = Gait.TRIPOD
-    period_s: float = 0.1
-    swing_fraction: float | None = None
-    joint_offsets: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    coupling: float = 1.0
-    motor_coupling: float = 2.0
+    period_s: float = param(0.1, unit="s", low=0.0, low_open=True)
+    swing_fraction: float | None = param(None, low=0.0, high=1.0, low_open=True,
+                                         high_open=True)
+    joint_offsets: tuple[float, float, float] = param((0.0, 0.0, 0.0), unit="cycles")
+    coupling: float = param(1.0, low=0.0, low_open=True)
+    motor_coupling: float = param(2.0, low=0.0, low_open=True)
     bias: np.ndarray = field(default_factory=lambda: np.zeros((N_LEGS, N_JOINTS, 2)))
     gain: np.ndarray = field(default_factory=lambda: np.zeros((N_LEGS, N_JOINTS, 2)))
-    initial_scale: float = 0.1
+    initial_scale: float = param(0.1, low=0.0, low_open=True)
     integrator: Integrator = Integrator.RK4
 
     def __post_init__(self) -> None:
-        for name in ("period_s", "coupling", "motor_coupling", "initial_scale"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
+        check_fields(self)
         for name in ("bias", "gain"):
             array = np.asarray(getattr(self, name), dtype=float)
             if array.shape != (N_LEGS, N_JOINTS, 2):
@@ -100,15 +102,108 @@ class CpgWalkerParams:
         object.__setattr__(self, "gait", Gait(self.gait))
         if self.swing_fraction is None:
             object.__setattr__(self, "swing_fraction", SWING_FRACTIONS[self.gait])
+        _check_joint_offsets(self.joint_offsets)
+        object.__setattr__(self, "joint_offsets", tuple(float(v) for v in self.joint_offsets))
+
+    @property
+    def cycle_swing_fraction(self) -> float:
+        """The share of the cycle in swing, the gait's default resolved."""
         fraction = self.swing_fraction
-        if not (isinstance(fraction, int | float) and 0.0 < fraction < 1.0):
-            raise ValueError(f"swing_fraction = {fraction!r}: expected a number in (0, 1)")
-        offsets = tuple(float(v) for v in self.joint_offsets)
-        if len(offsets) != N_JOINTS or not all(math.isfinite(v) for v in offsets):
-            raise ValueError(
-                f"joint_offsets = {self.joint_offsets!r}: expected {N_JOINTS} finite cycles"
-            )
-        object.__setattr__(self, "joint_offsets", offsets)
+        return SWING_FRACTIONS[self.gait] if fraction is None else float(fraction)
+
+
+def _check_joint_offsets(offsets: tuple[float, ...]) -> None:
+    if len(offsets) != N_JOINTS:
+        raise ValueError(f"joint_offsets = {offsets!r}: expected {N_JOINTS} finite cycles "
+                         "(ThC, CTr, FTi)")
+
+
+@dataclass(frozen=True)
+class CpgMotorParams:
+    """A CPG walker described by its rhythm and motor profile, in degrees per leg pair.
+
+    What an experiment sets: :meth:`walker_params` derives the (6, 3, 2) ``bias`` and
+    ``gain`` arrays of :class:`CpgWalkerParams` from the amplitudes and offsets here
+    (:func:`motor_profile`, the same profile for the left and right leg of each pair).
+
+    Attributes:
+        gait: Gait preset of the leg-cell tree.
+        period_s: Step cycle period, s; None: the ``default_period_s`` the walker is
+            built with (:meth:`walker_params`; an experiment passes its body's).
+        swing_fraction: Share of the cycle in swing; None: the gait's (tripod 1/2,
+            tetrapod 1/3, wave 1/6).
+        thc_amplitude_deg: ThC protraction/retraction half-amplitude, degrees.
+        lift_deg: CTr levation at mid-swing, degrees.
+        fold_deg: FTi flexion at mid-swing, degrees (positive folds the tibia in).
+        thc_bias_deg: ThC offset of the front, middle and hind legs, degrees.
+        ctr_bias_deg: CTr offset of the front, middle and hind legs, degrees.
+        fti_bias_deg: FTi offset of the front, middle and hind legs, degrees.
+        joint_offsets: Phase lag of the ThC, CTr and FTi motor cells behind their leg
+            cell, cycles.
+        coupling: Gain of the leg-cell tree coupling.
+        motor_coupling: Gain of the leg -> motor cell coupling.
+        initial_scale: Std of the random initial cell states.
+        integrator: Integration strategy of the cell network.
+    """
+
+    gait: Gait = Gait.TRIPOD
+    period_s: float | None = param(None, unit="s", low=0.0, low_open=True)
+    swing_fraction: float | None = param(None, low=0.0, high=1.0, low_open=True,
+                                         high_open=True)
+    thc_amplitude_deg: float = param(10.0, unit="deg", low=0.0, high=60.0)
+    lift_deg: float = param(25.0, unit="deg", low=0.0, high=60.0)
+    fold_deg: float = param(15.0, unit="deg", low=0.0, high=60.0)
+    thc_bias_deg: tuple[float, float, float] = param((0.0, 0.0, 0.0), unit="deg",
+                                                     low=-90.0, high=90.0)
+    ctr_bias_deg: tuple[float, float, float] = param((0.0, 0.0, 0.0), unit="deg",
+                                                     low=-90.0, high=90.0)
+    fti_bias_deg: tuple[float, float, float] = param((0.0, 0.0, 0.0), unit="deg",
+                                                     low=-90.0, high=90.0)
+    joint_offsets: tuple[float, float, float] = param((0.0, 0.0, 0.0), unit="cycles")
+    coupling: float = param(1.0, low=0.0, low_open=True)
+    motor_coupling: float = param(2.0, low=0.0, low_open=True)
+    initial_scale: float = param(0.1, low=0.0, low_open=True)
+    integrator: Integrator = Integrator.RK4
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        object.__setattr__(self, "gait", Gait(self.gait))
+        for name in ("thc_bias_deg", "ctr_bias_deg", "fti_bias_deg"):
+            if len(getattr(self, name)) != 3:
+                raise ValueError(f"{name} = {getattr(self, name)!r}: expected 3 angles "
+                                 "(front, middle, hind legs)")
+        _check_joint_offsets(self.joint_offsets)
+
+    def walker_params(self, default_period_s: float | None = None) -> CpgWalkerParams:
+        """The walker's parameters, with the bias and gain arrays of this profile.
+
+        Args:
+            default_period_s: Step period, s, where :attr:`period_s` is None.
+
+        Raises:
+            ValueError: Neither period is given.
+        """
+        period_s = self.period_s if self.period_s is not None else default_period_s
+        if period_s is None:
+            raise ValueError("period_s = None: expected a step period in seconds (the "
+                             "profile's or a default_period_s)")
+        bias, gain = motor_profile(
+            math.radians(self.thc_amplitude_deg), math.radians(self.lift_deg),
+            math.radians(self.fold_deg),
+            thc_bias=_radians(self.thc_bias_deg), ctr_bias=_radians(self.ctr_bias_deg),
+            fti_bias=_radians(self.fti_bias_deg),
+        )
+        return CpgWalkerParams(
+            gait=self.gait, period_s=period_s, swing_fraction=self.swing_fraction,
+            joint_offsets=self.joint_offsets, coupling=self.coupling,
+            motor_coupling=self.motor_coupling, bias=bias, gain=gain,
+            initial_scale=self.initial_scale, integrator=self.integrator,
+        )
+
+
+def _radians(degrees: tuple[float, ...]) -> tuple[float, float, float]:
+    front, middle, hind = (math.radians(value) for value in degrees)
+    return front, middle, hind
 
 
 def motor_profile(
@@ -204,6 +299,11 @@ def _motor_commands(
 class CpgWalker:
     """Open-loop phase-locked CPG walker (implements :class:`locomotor.sim.Controller`).
 
+    Args:
+        params: The walker's parameters.
+        leg_names: The body's leg names in the leg cells' order (front to hind on the
+            left, then on the right), which name the walker's signals.
+
     Attributes:
         params: The walker's parameters.
         network: The cell network (6 leg cells, 18 motor cells).
@@ -212,7 +312,11 @@ class CpgWalker:
         state: Cell states (24, 2).
     """
 
-    def __init__(self, params: CpgWalkerParams) -> None:
+    def __init__(self, params: CpgWalkerParams,
+                 leg_names: tuple[str, ...] = LEG_ORDER) -> None:
+        if len(leg_names) != N_LEGS:
+            raise ValueError(f"leg_names = {leg_names!r}: expected the {N_LEGS} legs of a "
+                             "hexapod")
         self.params = params
         self.network = build_network(params)
         self.bias = params.bias.copy()
@@ -220,12 +324,12 @@ class CpgWalker:
         self.state = np.zeros((self.network.n_cells, 2))
         self.command = np.zeros(N_LEGS * N_JOINTS)
         self.swing = np.zeros(N_LEGS, dtype=np.int64)
-        self._swing_fraction = float(params.swing_fraction)  # type: ignore[arg-type]
+        self._swing_fraction = params.cycle_swing_fraction
         self._signals = np.zeros(3 * N_LEGS)
         self.signal_names = (
-            tuple(f"{leg}_cpg_x1" for leg in LEG_NAMES)
-            + tuple(f"{leg}_cpg_x2" for leg in LEG_NAMES)
-            + tuple(f"{leg}_swing" for leg in LEG_NAMES)
+            tuple(f"{leg}_cpg_x1" for leg in leg_names)
+            + tuple(f"{leg}_cpg_x2" for leg in leg_names)
+            + tuple(f"{leg}_swing" for leg in leg_names)
         )
 
     def reset(self, rng: np.random.Generator) -> None:

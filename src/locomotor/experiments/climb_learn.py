@@ -151,8 +151,7 @@ def build_trial(config: ClimbSetup, max_events: int, retest: bool = True) -> Cli
     edge = StepEdge(config.step_distance, config.step_height, config.approach_distance,
                     config.com_margin)
     sensor = ClimbSensor(loop.model, loop.index, loop.units, edge)
-    settings = config.trial_config(prepared.config.period_s, max_events,  # type: ignore[arg-type]
-                                   retest)
+    settings = config.trial_config(prepared.resolved.walker.period_s, max_events, retest)
     return ClimbTrial(loop, sensor, settings)
 
 

@@ -113,15 +113,15 @@ def evaluate(config: ClimbStairsConfig, seed: int = 0, bar: ProgressBar | None =
     world = StairsWorld(heights=tuple(config.heights), distance=config.step_distance,
                         tread=config.tread, width=20 * spec.body_length,
                         size=40 * spec.body_length)
-    hexapod = build_hexapod_model(spec, world, walker_config.physics_dt)
-    loop = hexapod_loop(hexapod, walker_config.rates(), build_walker(walker_config),
-                        contact_threshold_bw=walker_config.contact_threshold_bw)
+    hexapod = build_hexapod_model(spec, world, walker_config.rates.physics_dt)
+    loop = hexapod_loop(hexapod, walker_config.rates, build_walker(walker_config),
+                        contact_threshold_bw=walker_config.config.contact_threshold_bw)
     levels = np.cumsum(config.heights)
     sensors = [ClimbSensor(loop.model, loop.index, loop.units,
                            StepEdge(config.step_distance + k * config.tread, float(level),
                                     config.approach_distance, config.com_margin))
                for k, level in enumerate(levels)]
-    settings = config.trial_config(walker_config.period_s, 3, False)  # type: ignore[arg-type]
+    settings = config.trial_config(walker_config.walker.period_s, 3, False)
     trial = ClimbTrial(loop, sensors[0], settings)
     proposals = [memory.values(h) for h in config.heights]
     started = time.perf_counter()

@@ -8,26 +8,25 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from locomotor.analysis.gait import debounce_contacts, gait_summary
+from locomotor.analysis.cpg_walk import HexapodCpgMetrics, cpg_walk_metrics, write_walk_plots
 from locomotor.bodies.hexapod import HexapodSpec, preset
-from locomotor.bodies.legs import LEG_NAMES
-from locomotor.bodies.similarity import model_joint_inertia, strouhal_squared
-from locomotor.control.cpg_walker import CpgWalker, CpgWalkerParams, motor_profile
-from locomotor.control.gaits import Gait, gait_offsets
-from locomotor.experiments.config import ConfigError, json_clean
+from locomotor.control.cpg_walker import CpgMotorParams, CpgWalker, CpgWalkerParams
+from locomotor.experiments.config import ConfigError
 from locomotor.experiments.registry import RunOptions
 from locomotor.experiments.shape import WalkResult, run_walk, simulate_walk, start_walk_report
+from locomotor.metrics import Metrics
+from locomotor.parameters import check_fields, param
 from locomotor.sim.loop import ClosedLoop, RunResult, check_duration, hexapod_loop
 from locomotor.sim.model import HexapodModel, build_hexapod_model
 from locomotor.sim.rates import Rates
-from locomotor.worlds.terrain import FlatWorld, StepWorld, World
+from locomotor.worlds.terrain import FlatWorld, StepWorld
 
 
 class BodyName(StrEnum):
@@ -38,109 +37,137 @@ class BodyName(StrEnum):
 
 
 @dataclass(frozen=True)
-class _BodyDefaults:
+class BodyDefaults:
+    """What a config left as None takes for one body.
+
+    Attributes:
+        period_s: Step cycle period of the CPG, s.
+        control_dt: Control step, s.
+        warmup_s: Seconds the gait metrics skip while the CPG locks.
+    """
+
     period_s: float
     control_dt: float
     warmup_s: float
 
 
-# Fly: ~10 steps/s as Drosophila walks; Drosophibot: the paper's 2 s cycle.
-_BODY_DEFAULTS = {
-    BodyName.FLY: _BodyDefaults(period_s=0.1, control_dt=1e-3, warmup_s=1.0),
-    BodyName.DROSOPHIBOT: _BodyDefaults(period_s=2.0, control_dt=1e-2, warmup_s=8.0),
+BODY_DEFAULTS: dict[BodyName, BodyDefaults] = {
+    # Fly: ~10 steps/s as Drosophila walks; Drosophibot: the paper's 2 s cycle.
+    BodyName.FLY: BodyDefaults(period_s=0.1, control_dt=1e-3, warmup_s=1.0),
+    BodyName.DROSOPHIBOT: BodyDefaults(period_s=2.0, control_dt=1e-2, warmup_s=8.0),
 }
+"""Per-body defaults of the values a config leaves as None."""
+
+RECORD_STEPS = 2
+"""Control steps per recorded sample where ``rates.record_dt`` is None."""
 
 
-def _positive(name: str, value: float | None, allow_none: bool = True) -> None:
-    if value is None and allow_none:
-        return
-    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-        raise ConfigError(f"{name} = {value!r}: expected a finite number > 0")
+@dataclass(frozen=True)
+class BodyRates:
+    """The run's :class:`~locomotor.sim.rates.Rates`, each None taking the body's.
+
+    Rates themselves are always whole: their defaults differ between the bodies (the fly's
+    1 ms control step, Drosophibot's 10 ms), and a None here is what lets ``--set
+    body=drosophibot`` take the robot's while a step set explicitly stays as set.
+    :meth:`rates` gives the checked :class:`~locomotor.sim.rates.Rates` of a body.
+
+    Attributes:
+        physics_dt: Physics step, s (None: the body's recommended one).
+        control_dt: Control step, s (None: fly 1 ms, drosophibot 10 ms).
+        record_dt: Recording interval, s (None: 2 control steps).
+    """
+
+    physics_dt: float | None = param(None, unit="s", low=0.0, low_open=True)
+    control_dt: float | None = param(None, unit="s", low=0.0, low_open=True)
+    record_dt: float | None = param(None, unit="s", low=0.0, low_open=True)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    def rates(self, spec: HexapodSpec, defaults: BodyDefaults) -> Rates:
+        """The run's rates, every None the body's.
+
+        Raises:
+            ConfigError: Rates that do not divide evenly.
+        """
+        control_dt = self.control_dt if self.control_dt is not None else defaults.control_dt
+        physics_dt = self.physics_dt if self.physics_dt is not None else spec.physics_dt
+        record_dt = self.record_dt if self.record_dt is not None \
+            else RECORD_STEPS * control_dt
+        try:
+            return Rates(physics_dt, control_dt, record_dt)
+        except ValueError as error:
+            raise ConfigError(f"rates.{error}") from None
 
 
 @dataclass(frozen=True)
 class HexapodCpgConfig:
-    """Config of ``hexapod-cpg-v1``. None means the body's default.
+    """Config of ``hexapod-cpg-v1``: the body, the CPG walker's own parameters, the rates.
+
+    A value left as None is the body's (:data:`BODY_DEFAULTS`, the body's physics step);
+    :meth:`resolved` fills them in and gives the fully typed :class:`ResolvedCpgConfig`
+    a run is built from. A run's ``config.json`` is the config so filled, which
+    ``--config`` runs again.
 
     Attributes:
         body: Body preset.
-        gait: Gait preset of the CPG.
         duration: Simulated time, s.
-        period_s: Step cycle period, s (fly 0.1, drosophibot 2.0).
-        swing_fraction: Share of the cycle in swing (tripod 1/2, tetrapod 1/3, wave 1/6).
-        thc_amplitude_deg: ThC protraction/retraction half-amplitude, degrees.
-        lift_deg: CTr levation at mid-swing, degrees.
-        fold_deg: FTi flexion at mid-swing, degrees.
-        coupling: CPG tree coupling gain.
-        physics_dt: Physics step, s (the body's recommended one).
-        control_dt: Control step, s (fly 1 ms, drosophibot 10 ms).
-        record_dt: Recording interval, s (2 control steps).
-        warmup_s: Seconds skipped by the gait metrics while the CPG locks (fly
+        warmup_s: Seconds skipped by the gait metrics while the CPG locks (None: fly
             1 s, drosophibot 8 s).
         contact_threshold_bw: Foot force counted as contact, fraction of body weight.
         video_fps: Frames per simulated second of ``--video``.
+        walker: The CPG walker: gait, rhythm and motor profile (``walker.period_s``
+            None: fly 0.1 s, drosophibot 2.0 s).
+        rates: Physics step, control step and recording interval, s (None: the body's).
     """
 
     body: BodyName = BodyName.FLY
-    gait: Gait = Gait.TRIPOD
-    duration: float = 10.0
-    period_s: float | None = None
-    swing_fraction: float | None = None
-    thc_amplitude_deg: float = 10.0
-    lift_deg: float = 25.0
-    fold_deg: float = 15.0
-    coupling: float = 1.0
-    physics_dt: float | None = None
-    control_dt: float | None = None
-    record_dt: float | None = None
-    warmup_s: float | None = None
-    contact_threshold_bw: float = 5e-4
-    video_fps: float = 30.0
+    duration: float = param(10.0, unit="s", low=0.0, low_open=True)
+    warmup_s: float | None = param(None, unit="s", low=0.0)
+    contact_threshold_bw: float = param(5e-4, low=0.0, low_open=True)
+    video_fps: float = param(30.0, unit="frames/s", low=0.0, low_open=True)
+    walker: CpgMotorParams = field(default_factory=CpgMotorParams)
+    rates: BodyRates = field(default_factory=BodyRates)
 
     def __post_init__(self) -> None:
-        for name in ("duration", "period_s", "physics_dt", "control_dt", "record_dt",
-                     "coupling", "video_fps", "contact_threshold_bw"):
-            _positive(name, getattr(self, name))
-        if self.warmup_s is not None and not (math.isfinite(self.warmup_s)
-                                              and self.warmup_s >= 0):
-            raise ConfigError(f"warmup_s = {self.warmup_s!r}: expected a number of seconds >= 0")
-        if self.swing_fraction is not None and not 0 < self.swing_fraction < 1:
-            raise ConfigError(f"swing_fraction = {self.swing_fraction!r}: expected in (0, 1)")
-        for name in ("thc_amplitude_deg", "lift_deg", "fold_deg"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and 0 <= value <= 60):
-                raise ConfigError(f"{name} = {value!r}: expected degrees in [0, 60]")
+        try:
+            check_fields(self)
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
+        object.__setattr__(self, "body", BodyName(self.body))
 
-    def resolved(self) -> HexapodCpgConfig:
-        """This config with every None replaced by the body's default, rates checked."""
+    def resolved(self) -> ResolvedCpgConfig:
+        """The run this config describes, every None filled in and the rates checked.
+
+        Raises:
+            ConfigError: Rates that do not divide evenly, a duration shorter than a
+                recording interval, or a warm-up that leaves nothing to measure.
+        """
         spec = preset(self.body.value)
-        defaults = _BODY_DEFAULTS[self.body]
-        control_dt = self.control_dt if self.control_dt is not None else defaults.control_dt
-        config = replace(
-            self,
-            period_s=self.period_s if self.period_s is not None else defaults.period_s,
-            physics_dt=self.physics_dt if self.physics_dt is not None else spec.physics_dt,
-            control_dt=control_dt,
-            record_dt=self.record_dt if self.record_dt is not None else 2 * control_dt,
-            warmup_s=self.warmup_s if self.warmup_s is not None else defaults.warmup_s,
+        defaults = BODY_DEFAULTS[self.body]
+        rates = self.rates.rates(spec, defaults)
+        warmup_s = self.warmup_s if self.warmup_s is not None else defaults.warmup_s
+        walker = self.walker.walker_params(default_period_s=defaults.period_s)
+        filled = replace(
+            self, warmup_s=warmup_s,
+            rates=BodyRates(rates.physics_dt, rates.control_dt, rates.record_dt),
+            walker=replace(self.walker, period_s=walker.period_s),
         )
         try:
-            check_duration(config.duration, config.rates())
+            check_duration(self.duration, rates)
         except ValueError as error:
             raise ConfigError(str(error)) from None
-        if config.warmup_s >= config.duration:  # type: ignore[operator]
+        if warmup_s >= self.duration:
             raise ConfigError(
-                f"warmup_s = {config.warmup_s!r}: expected less than duration = "
-                f"{config.duration!r} s, or nothing is left to measure"
+                f"warmup_s = {warmup_s!r}: expected less than duration = "
+                f"{self.duration!r} s, or nothing is left to measure"
             )
-        return config
+        return ResolvedCpgConfig(config=filled, spec=spec, walker=walker, rates=rates,
+                                 warmup_s=warmup_s, step=self.step_world(spec))
 
-    def rates(self) -> Rates:
-        """The run's rates (raises ConfigError when they do not divide evenly)."""
-        try:
-            return Rates(self.physics_dt, self.control_dt, self.record_dt)  # type: ignore[arg-type]
-        except ValueError as error:
-            raise ConfigError(str(error)) from None
+    def step_world(self, spec: HexapodSpec) -> StepWorld | None:
+        """The step the body walks towards: none on this experiment's flat ground."""
+        return None
 
 
 @dataclass(frozen=True)
@@ -148,48 +175,67 @@ class HexapodCpgStepConfig(HexapodCpgConfig):
     """Config of ``hexapod-cpg-step-v1``: the same walker facing a step.
 
     Attributes:
-        step_height: Step height, m (default 0.9 mm, the paper's insurmountable
-            step for the fly; scaled by body length for other bodies).
-        step_distance: Distance of the step's edge ahead of the start, m
-            (default 11 mm for the fly, scaled likewise).
+        step_height: Step height, m (None: 0.9 mm, the paper's insurmountable step for
+            the fly, scaled by body length for other bodies).
+        step_distance: Distance of the step's edge ahead of the start, m (None: 11 mm
+            for the fly, scaled likewise).
     """
 
-    step_height: float | None = None
-    step_distance: float | None = None
+    step_height: float | None = param(None, unit="m", low=0.0, low_open=True)
+    step_distance: float | None = param(None, unit="m", low=0.0, low_open=True)
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        _positive("step_height", self.step_height)
-        _positive("step_distance", self.step_distance)
+    def resolved(self) -> ResolvedCpgConfig:
+        """As :meth:`HexapodCpgConfig.resolved`, with the step's size filled in too."""
+        resolved = super().resolved()
+        step = self.step_world(resolved.spec)
+        config = replace(resolved.config, step_height=step.height,
+                         step_distance=step.distance)
+        return replace(resolved, config=config)
 
-    def resolved(self) -> HexapodCpgStepConfig:  # type: ignore[override]
-        """As :meth:`HexapodCpgConfig.resolved`, with the step's size scaled to the body."""
-        config = super().resolved()
-        scale = preset(self.body.value).body_length / 3.2e-3
-        return replace(
-            config,  # type: ignore[arg-type]
-            step_height=self.step_height if self.step_height is not None else 0.9e-3 * scale,
-            step_distance=self.step_distance if self.step_distance is not None else 11e-3 * scale,
-        )
+    def step_world(self, spec: HexapodSpec) -> StepWorld:
+        """The step, its default size scaled from the fly's by body length."""
+        scale = spec.body_length / 3.2e-3
+        return StepWorld(
+            height=self.step_height if self.step_height is not None else 0.9e-3 * scale,
+            distance=self.step_distance if self.step_distance is not None
+            else 11e-3 * scale,
+            depth=20 * spec.body_length, width=20 * spec.body_length,
+            size=40 * spec.body_length)
 
 
-def build_walker(config: HexapodCpgConfig) -> CpgWalker:
-    """The CPG walker a resolved config describes."""
-    bias, gain = motor_profile(
-        math.radians(config.thc_amplitude_deg),
-        math.radians(config.lift_deg),
-        math.radians(config.fold_deg),
-    )
-    return CpgWalker(
-        CpgWalkerParams(
-            gait=config.gait,
-            period_s=config.period_s,  # type: ignore[arg-type]
-            swing_fraction=config.swing_fraction,
-            coupling=config.coupling,
-            bias=bias,
-            gain=gain,
-        )
-    )
+@dataclass(frozen=True)
+class ResolvedCpgConfig:
+    """A config with every body default filled in, fully typed: what a run is built from.
+
+    Attributes:
+        config: The config itself, every None replaced by the value used (a run's
+            ``config.json``).
+        spec: The body.
+        walker: The walker's parameters (its bias and gain arrays derived from
+            ``config.walker``).
+        rates: The run's rates.
+        warmup_s: Seconds the gait metrics skip.
+        step: The step the body walks towards, or None on flat ground.
+    """
+
+    config: HexapodCpgConfig
+    spec: HexapodSpec
+    walker: CpgWalkerParams
+    rates: Rates
+    warmup_s: float
+    step: StepWorld | None
+
+    @property
+    def world(self) -> FlatWorld | StepWorld:
+        """The world the body walks in: the step, or flat ground."""
+        if self.step is not None:
+            return self.step
+        return FlatWorld(size=40 * self.spec.body_length)
+
+
+def build_walker(resolved: ResolvedCpgConfig) -> CpgWalker:
+    """The CPG walker a resolved config describes, its signals named by the body's legs."""
+    return CpgWalker(resolved.walker, leg_names=resolved.spec.leg_names)
 
 
 def check_cpg_stays_finite(prepared: PreparedRun, seed: int, cycles: int = 3) -> None:
@@ -201,177 +247,81 @@ def check_cpg_stays_finite(prepared: PreparedRun, seed: int, cycles: int = 3) ->
     anything is written, instead of failing the run after its start.
 
     Args:
-        prepared: The prepared run (its config is resolved).
+        prepared: The prepared run.
         seed: The run's seed (the initial states it draws).
         cycles: Step cycles integrated.
 
     Raises:
         ConfigError: The integration gave a non-finite state.
     """
-    config = prepared.config
-    walker = build_walker(config)
+    resolved = prepared.resolved
+    walker = build_walker(resolved)
     walker.reset(np.random.default_rng(seed))
     reading = prepared.loop.reader.read(prepared.loop.data)
-    dt = config.control_dt
+    dt, period_s = resolved.rates.control_dt, resolved.walker.period_s
     # At least 100 steps: a period shorter than the step diverges over a few steps.
-    n_steps = min(config.rates().control_steps(config.duration),
-                  max(100, math.ceil(cycles * config.period_s / dt)))  # type: ignore[operator]
+    n_steps = min(resolved.rates.control_steps(prepared.config.duration),
+                  max(100, math.ceil(cycles * period_s / dt)))
     try:
         for _ in range(n_steps):
-            walker.step(reading, dt)  # type: ignore[arg-type]
+            walker.step(reading, dt)
         finite = bool(np.isfinite(walker.state).all())
     except ValueError:  # the network's own check of its integration
         finite = False
     if not finite:
         raise ConfigError(
-            f"coupling = {config.coupling!r}, period_s = {config.period_s!r}, control_dt = "
-            f"{dt!r}: the CPG's integration diverges in its first {n_steps} control steps; "
-            "expected a smaller coupling, a longer period_s or a shorter control_dt"
+            f"walker.coupling = {resolved.walker.coupling!r}, walker.period_s = "
+            f"{period_s!r}, rates.control_dt = {dt!r}: the CPG's integration diverges in "
+            f"its first {n_steps} control steps; expected a smaller coupling, a longer "
+            "period_s or a shorter control_dt"
         )
-
-
-def world_for(config: HexapodCpgConfig, spec: HexapodSpec) -> World:
-    """Flat ground, or the step of a step config."""
-    if isinstance(config, HexapodCpgStepConfig):
-        return StepWorld(height=config.step_height, distance=config.step_distance,  # type: ignore[arg-type]
-                         depth=20 * spec.body_length, width=20 * spec.body_length,
-                         size=40 * spec.body_length)
-    return FlatWorld(size=40 * spec.body_length)
 
 
 @dataclass
 class PreparedRun:
-    """Everything a run needs, built and checked before any file is written."""
+    """Everything a run needs, built and checked before any file is written.
+
+    Attributes:
+        config: The config, every None filled in (what ``config.json`` holds).
+        resolved: The fully typed run it describes.
+        hexapod: The compiled body in its world.
+        loop: The closed loop that walks it.
+    """
 
     config: HexapodCpgConfig
+    resolved: ResolvedCpgConfig
     hexapod: HexapodModel
     loop: ClosedLoop
 
 
 def prepare(config: HexapodCpgConfig) -> PreparedRun:
     """Resolve the config and build model, controller and loop (raises on bad input)."""
-    config = config.resolved()
-    spec = preset(config.body.value)
-    world = world_for(config, spec)
-    hexapod = build_hexapod_model(spec, world, config.physics_dt)
-    loop = hexapod_loop(hexapod, config.rates(), build_walker(config),
+    resolved = config.resolved()
+    hexapod = build_hexapod_model(resolved.spec, resolved.world, resolved.rates.physics_dt)
+    loop = hexapod_loop(hexapod, resolved.rates, build_walker(resolved),
                         contact_threshold_bw=config.contact_threshold_bw)
     try:  # a recording too large for the memory is refused here, before anything is written
         loop.check_run(config.duration)
     except ValueError as error:
         raise ConfigError(str(error)) from None
-    return PreparedRun(config=config, hexapod=hexapod, loop=loop)
+    return PreparedRun(config=resolved.config, resolved=resolved, hexapod=hexapod, loop=loop)
 
 
-def gait_metrics(prepared: PreparedRun, result: RunResult) -> dict[str, Any]:
-    """The run's metrics: gait, body motion, timing, dynamic similarity."""
-    config, spec = prepared.config, prepared.hexapod.spec
-    rec = result.recording
-    metrics: dict[str, Any] = {
-        "sim_seconds": round(result.sim_seconds, 9),
-        "wall_seconds": result.wall_seconds,
-        "real_time_factor": result.real_time_factor,
-        "unstable": None if result.unstable is None else str(result.unstable),
-    }
-    warmup = min(config.warmup_s, max(0.0, rec.time[-1] - 2 * config.record_dt))  # type: ignore[arg-type]
-    if len(rec) >= 3:
-        expected = (gait_offsets(config.gait) - gait_offsets(config.gait)[0]) % 1.0
-        summary = gait_summary(
-            rec.foot_contact, rec.body_pos, rec.body_quat, config.record_dt,  # type: ignore[arg-type]
-            spec.body_length, warmup_s=warmup, min_height=0.5 * spec.standing_height,
-            min_run_s=0.06 * config.period_s,  # type: ignore[operator]
-            expected_phases=expected,
-        )
-        metrics.update(_summary_metrics(summary, expected), measured_from_s=warmup)
-    k_joint = spec.joints.servo_kp + spec.joints.spring_k
-    inertia = model_joint_inertia(prepared.hexapod.model, "L2_ThC",
-                                  spec.units.mass * spec.units.length**2)
-    metrics.update(
-        body=config.body.value,
-        gait=config.gait.value,
-        body_length_m=spec.body_length,
-        step_period_s=config.period_s,
-        strouhal_squared=strouhal_squared(k_joint, inertia, config.period_s),  # type: ignore[arg-type]
-    )
-    if isinstance(config, HexapodCpgStepConfig):
-        metrics.update(_step_metrics(config, spec, rec))
-    return json_clean(metrics)
-
-
-def _summary_metrics(summary: dict[str, Any], expected: np.ndarray) -> dict[str, Any]:
-    """The gait-summary entries of metrics.json, per-leg lists keyed by leg name."""
-    def by_leg(values: list[float]) -> dict[str, float]:
-        return dict(zip(LEG_NAMES, values, strict=True))
-
-    return {
-        "speed_m_per_s": summary["speed_m_s"],
-        "speed_bl_per_s": summary["speed_bl_s"],
-        "tcs": summary["tcs"],
-        "tcs_episodes": summary["tcs_episodes"],
-        "tcs_skipped": summary["tcs_skipped"],
-        "duty_factor": by_leg(summary["duty_factor"]),
-        "leg_phases": by_leg(summary["leg_phases"]),
-        "expected_leg_phases": by_leg(expected.tolist()),
-        # Worst per-cycle touch-down phase error of any leg (0.5 for a missed step).
-        "max_leg_phase_error": summary["max_leg_phase_error"],
-        "leg_phase_error": by_leg(summary["leg_phase_error"]),
-        "leg_phase_resultant": by_leg(summary["leg_phase_resultant"]),
-        "legs_without_touchdowns": [LEG_NAMES[leg] for leg in summary["legs_without_touchdowns"]],
-        "phase_cycles": summary["phase_cycles"],
-        "max_legs_in_swing": summary["max_legs_in_swing"],
-        "falls": summary["falls"],
-        "rms_roll_deg": summary["rms_roll_deg"],
-        "rms_pitch_deg": summary["rms_pitch_deg"],
-        "rms_roll_about_mean_deg": summary["rms_roll_about_mean_deg"],
-        "rms_pitch_about_mean_deg": summary["rms_pitch_about_mean_deg"],
-        "mean_roll_deg": summary["mean_roll_deg"],
-        "mean_pitch_deg": summary["mean_pitch_deg"],
-        "heading_drift_deg": summary["heading_drift_deg"],
-    }
-
-
-def _step_metrics(config: HexapodCpgStepConfig, spec: HexapodSpec, rec: Any) -> dict[str, Any]:
-    edge = config.step_distance
-    x, z = rec.body_pos[:, 0], rec.body_pos[:, 2]
-    # Climbed: the thorax is past the edge by a body length and carried above
-    # the step at most of its standing height.
-    past = x > edge + spec.body_length  # type: ignore[operator]
-    raised = z > config.step_height + 0.5 * spec.standing_height  # type: ignore[operator]
-    climbed = bool(np.any(past & raised))
-    return {
-        "step_height_m": config.step_height,
-        "step_distance_m": edge,
-        "max_x_m": float(x.max()),
-        "climbed": climbed,
-    }
+def measure(prepared: PreparedRun, result: RunResult) -> HexapodCpgMetrics:
+    """The run's metrics (:mod:`locomotor.analysis.cpg_walk`)."""
+    resolved = prepared.resolved
+    return cpg_walk_metrics(
+        prepared.hexapod, result, gait=resolved.walker.gait, period_s=resolved.walker.period_s,
+        record_dt=resolved.rates.record_dt, warmup_s=resolved.warmup_s, step=resolved.step)
 
 
 def write_plots(prepared: PreparedRun, result: RunResult, out_dir: Path) -> list[str]:
     """Stepping diagram, joint traces, COM path and attitude PNGs; returns the file names."""
-    from locomotor.analysis.gait import roll_pitch_yaw
-    from locomotor.analysis.plots import (
-        plot_attitude,
-        plot_com_path,
-        plot_joint_traces,
-        plot_stepping_diagram,
-    )
-
-    rec = result.recording
-    if len(rec) < 2:
-        return []
-    config = prepared.config
-    dt, period = config.record_dt, config.period_s
-    contacts = debounce_contacts(rec.foot_contact, max(1, round(0.06 * period / dt)))  # type: ignore[operator]
-    # Step-level plots show the last ten cycles: a whole run is too dense to read.
-    last = slice(max(0, len(rec) - round(10 * period / dt)), None)  # type: ignore[operator]
-    title = f"{config.body.value}, {config.gait.value} gait, last 10 cycles"
-    plot_stepping_diagram(contacts[last], dt, LEG_NAMES, title=title,  # type: ignore[arg-type]
-                          path=out_dir / "stepping_diagram.png", t0=float(rec.time[last][0]))
-    plot_joint_traces(rec.time[last], rec.joint_pos[last], rec.joint_names,
-                      reference=rec.joint_cmd[last], path=out_dir / "joint_traces.png")
-    plot_com_path(rec.body_pos, path=out_dir / "com_path.png")
-    plot_attitude(rec.time, roll_pitch_yaw(rec.body_quat), path=out_dir / "attitude.png")
-    return ["stepping_diagram.png", "joint_traces.png", "com_path.png", "attitude.png"]
+    resolved = prepared.resolved
+    return write_walk_plots(
+        result.recording, out_dir, period_s=resolved.walker.period_s,
+        record_dt=resolved.rates.record_dt,
+        label=f"{resolved.spec.name}, {resolved.walker.gait.value} gait")
 
 
 def evaluate(config: HexapodCpgConfig, seed: int = 0) -> WalkResult:
@@ -380,6 +330,10 @@ def evaluate(config: HexapodCpgConfig, seed: int = 0) -> WalkResult:
     Args:
         config: The config (resolved here: None takes the body's default).
         seed: Seed of the CPG's random initial states.
+
+    Returns:
+        The result; its ``metrics`` a :class:`~locomotor.analysis.cpg_walk.HexapodCpgMetrics`
+        (:class:`~locomotor.analysis.cpg_walk.HexapodCpgStepMetrics` for the step).
 
     Raises:
         ConfigError: On a bad config, before anything runs.
@@ -400,7 +354,7 @@ def simulate(
             walk starts.
     """
     check_cpg_stays_finite(prepared, seed)
-    return simulate_walk(prepared, seed, gait_metrics, progress, on_sample)
+    return simulate_walk(prepared, seed, measure, progress, on_sample)
 
 
 def report(
@@ -416,7 +370,9 @@ def report(
     folder = start_walk_report(result, out_dir)
     with stage("writing the plots"):
         write_plots(result.prepared, result.run, folder)
-    return finish_run(folder, dict(result.metrics), video, list(notes or []))
+    metrics = result.metrics
+    plain = metrics.as_dict() if isinstance(metrics, Metrics) else dict(metrics)
+    return finish_run(folder, plain, video, list(notes or []))
 
 
 def run(config: HexapodCpgConfig, options: RunOptions) -> dict[str, Any]:
@@ -426,4 +382,4 @@ def run(config: HexapodCpgConfig, options: RunOptions) -> dict[str, Any]:
     is stopped by Ctrl-C, with what it recorded).
     """
     prepared = prepare(config)  # every check happens here, before anything is made or run
-    return run_walk(prepared, options, prepared.config.video_fps, simulate, report)
+    return run_walk(prepared, options, config.video_fps, simulate, report)
