@@ -169,7 +169,7 @@ def test_a_study_killed_with_sigkill_resumes_to_the_uninterrupted_result(tmp_pat
     assert after == stored_rows(tmp_path / "whole")
     with sqlite3.connect(killed / STORE_NAME) as db, \
             sqlite3.connect(tmp_path / "whole" / STORE_NAME) as whole:
-        final = "SELECT value FROM study WHERE key = 'final'"
+        final = "SELECT value FROM studies WHERE key = 'final'"
         assert db.execute(final).fetchone() == whole.execute(final).fetchone()
 
 
@@ -306,3 +306,35 @@ def test_a_best_config_runs_again_to_its_stored_metrics(tmp_path):
     metrics = evaluate(config, seed).metrics.as_dict()
     stored = [json.loads(m) for *_, s, m in stored_rows(tmp_path / "study") if m is not None]
     assert metrics in stored
+
+
+def test_two_studies_share_one_database_store_keyed_by_their_fingerprints(tmp_path, capsys):
+    # A database URL given with --store holds many studies (what a PostgreSQL server shared
+    # between machines does); an SQLite URL stands in for the server here.
+    url = f"sqlite:///{tmp_path / 'shared.db'}"
+    first, second = toy_study(tmp_path, name="first"), toy_study(tmp_path, pop=6, name="second")
+    for study, out in ((first, "a"), (second, "b")):
+        assert main(["optimize", str(study), "--out", str(tmp_path / out), "--store", url,
+                     "--workers", "1", "--no-progress"]) == 0
+    assert not (tmp_path / "a" / STORE_NAME).exists()
+    with sqlite3.connect(tmp_path / "shared.db") as db:
+        counts = dict(db.execute("SELECT study, COUNT(*) FROM evaluations GROUP BY study"))
+    assert sorted(counts.values()) == [4 * 6 * 2, 4 * 8 * 2]
+    capsys.readouterr()
+    assert main(["optimize", "--status", str(tmp_path / "b"), "--store", url]) == 0
+    assert "evaluations: 48 of 48 (48 ok)" in capsys.readouterr().out
+    # Started again, each reads its own rows back and runs nothing.
+    assert main(["optimize", str(first), "--out", str(tmp_path / "a"), "--store", url,
+                 "--no-progress"]) == 0
+    assert '"evaluated": 0, "reused": 64' in capsys.readouterr().out
+
+
+def test_a_postgresql_store_runs_a_study(tmp_path):
+    url = os.environ.get("LOCOMOTOR_TEST_POSTGRES_URL")
+    if not url:
+        pytest.skip("no PostgreSQL server: set LOCOMOTOR_TEST_POSTGRES_URL to run this")
+    pytest.importorskip("psycopg")
+    bound = bind_study(load_study(toy_study(tmp_path, name=f"pg{os.getpid()}")))
+    result = run_study(bound, tmp_path / "pg", lambda: LocalBackend(1), store_url=url)
+    local = run_study(bound, tmp_path / "local", lambda: LocalBackend(1))
+    assert result.objectives.tobytes() == local.objectives.tobytes()

@@ -29,6 +29,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     optimize.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                           help="with --backend dask: the scheduler's address (default: a "
                                "local cluster)")
+    optimize.add_argument("--store", default=None, metavar="URL",
+                          help="keep the evaluations in this database (postgresql://USER@HOST"
+                               "/DB, shared between machines) instead of FOLDER/study.sqlite")
     optimize.add_argument("--status", type=Path, default=None, metavar="FOLDER",
                           help="print where the study in FOLDER stands, and exit")
     optimize.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -37,7 +40,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 def main(args: argparse.Namespace) -> int:
     """Run the ``optimize`` subcommand; the exit status."""
     if args.status is not None:
-        return _status(args.status)
+        return _status(args.status, args.store)
     if args.study is None:
         return _fail("optimize: expected a study file, or --status FOLDER")
     from locomotor.optimize.binding import bind_study
@@ -47,11 +50,11 @@ def main(args: argparse.Namespace) -> int:
         bound = bind_study(load_study(args.study))
         _check_installed(bound.study.algorithm.name)
         folder = args.out if args.out is not None else Path("runs") / bound.study.name
-        _check_folder(folder, bound)
+        _check_folder(folder, bound, args.store)
         backend = _backend(args)
     except StudyError as error:
         return _fail(str(error))
-    return _run(bound, folder, backend, progress=not args.no_progress)
+    return _run(bound, folder, backend, args.store, progress=not args.no_progress)
 
 
 def _check_installed(algorithm: str) -> None:
@@ -68,15 +71,24 @@ def _fail(message: str) -> int:
     return EXIT_BAD_INPUT
 
 
-def _check_folder(folder: Path, bound) -> None:
+def _check_folder(folder: Path, bound, store_url: str | None) -> None:
+    """Refuse an ``--out`` that is a file, holds other files, or another study."""
+    from locomotor.optimize.engine import STUDY_FILE
     from locomotor.optimize.store import STORE_NAME, Store
 
     if folder.exists() and not folder.is_dir():
         raise StudyError(f"--out {folder}: is a file; expected a folder")
-    if folder.is_dir() and any(folder.iterdir()) and not (folder / STORE_NAME).exists():
-        raise StudyError(f"--out {folder}: holds files but no study store; choose an empty "
-                         "or new folder")
-    if (folder / STORE_NAME).exists():
+    marker = folder / (STUDY_FILE if store_url else STORE_NAME)
+    if folder.is_dir() and any(folder.iterdir()) and not marker.exists():
+        raise StudyError(f"--out {folder}: holds files but no study; choose an empty or new "
+                         "folder")
+    if (folder / STUDY_FILE).exists():
+        recorded = json.loads((folder / STUDY_FILE).read_text())
+        if recorded.get("fingerprint") != bound.study.fingerprint():
+            name = recorded.get("study", {}).get("name", "unknown")
+            raise StudyError(f"--out {folder}: holds the store of another study ({name}); "
+                             "choose another folder, or remove it to start again")
+    if not store_url and (folder / STORE_NAME).exists():
         Store.open(folder, bound.study, create=False).close()  # refuses another study's
 
 
@@ -98,13 +110,14 @@ def _backend(args: argparse.Namespace):
     return lambda: LocalBackend(workers)
 
 
-def _run(bound, folder: Path, backend, progress: bool) -> int:
+def _run(bound, folder: Path, backend, store_url: str | None, progress: bool) -> int:
     from locomotor.optimize.engine import run_study
     from locomotor.optimize.outputs import write_outputs
 
     bar = _ProgressBar(bound) if progress else None
     try:
-        result = run_study(bound, folder, backend, on_progress=bar.update if bar else None)
+        result = run_study(bound, folder, backend, on_progress=bar.update if bar else None,
+                           store_url=store_url)
     except KeyboardInterrupt:
         print(f"locomotor: interrupted; every finished evaluation is stored in {folder}: "
               "the same command resumes the study", file=sys.stderr)
@@ -114,7 +127,7 @@ def _run(bound, folder: Path, backend, progress: bool) -> int:
     finally:
         if bar is not None:
             bar.close()
-    summary = write_outputs(bound, folder)
+    summary = write_outputs(bound, folder, store_url)
     rate = result.evaluated / result.wall_s if result.wall_s > 0 else 0.0
     print(f"{bound.study.name}: wrote {folder} " + json.dumps({
         "evaluated": result.evaluated, "reused": result.reused,
@@ -147,11 +160,11 @@ class _ProgressBar:
         self._bar.close()
 
 
-def _status(folder: Path) -> int:
+def _status(folder: Path, store_url: str | None) -> int:
     from locomotor.optimize.status import study_status
 
     try:
-        print(study_status(folder))
+        print(study_status(folder, store_url))
     except StudyError as error:
         return _fail(str(error))
     return EXIT_OK

@@ -115,14 +115,18 @@ def run_study(
     folder: Path,
     backend: Callable[[], Backend],
     on_progress: Callable[[Progress], None] | None = None,
+    store_url: str | None = None,
 ) -> StudyResult:
-    """Run (or resume) ``bound`` with its store in ``folder``.
+    """Run (or resume) ``bound``, its store in ``folder`` or at ``store_url``.
 
     Args:
         bound: The checked study.
-        folder: The study's folder (its store is made there if new).
+        folder: The study's folder (its SQLite store is made there if new, and
+            ``study.json``, the study as it runs, is written there).
         backend: Makes the backend, called only if something is left to evaluate.
         on_progress: Called after every evaluation stored or read.
+        store_url: A database URL for the store (``postgresql://...``); None for the
+            SQLite file in ``folder``.
 
     Raises:
         StudyError: The folder holds another study's store, or its stored variables differ
@@ -130,7 +134,8 @@ def run_study(
     """
     study = bound.study
     folder.mkdir(parents=True, exist_ok=True)
-    store = Store.open(folder, study)
+    store = Store.open(folder, study, store_url)
+    write_study_file(folder, study, store_url)
     optimizer = make_optimizer(study, len(study.constraints) + 1)
     settings = study.algorithm
     total = settings.generations * settings.pop_size * len(study.evaluation_seeds)
@@ -170,21 +175,36 @@ def run_study(
     return result
 
 
+STUDY_FILE = "study.json"
+"""The study as it runs, in its folder: what ``--status`` reads."""
+
+
+def write_study_file(folder: Path, study: Study, store_url: str | None) -> None:
+    """Write ``study.json``: the study, its fingerprint and where its store is."""
+    from locomotor.optimize.store import STORE_NAME, describe_url
+
+    text = json.dumps({"study": study.to_jsonable(), "fingerprint": study.fingerprint(),
+                       "store": describe_url(store_url) if store_url else STORE_NAME},
+                      indent=2)
+    (folder / STUDY_FILE).write_text(text + "\n")
+
+
 def _stored_or_tasks(bound: BoundStudy, store: Store, generation: int, asked: np.ndarray
                      ) -> tuple[dict[tuple[int, int, int], Evaluation], list[Task]]:
     found: dict[tuple[int, int, int], Evaluation] = {}
     tasks: list[Task] = []
+    stored_now = store.generation(generation)
     for individual, row in enumerate(asked):
         values = tuple(float(v) for v in row)
         overrides = bound.overrides(values)
         for seed in bound.study.evaluation_seeds:
-            stored = store.get(generation, individual, seed)
+            stored = stored_now.get((generation, individual, seed))
             if stored is None:
                 tasks.append(Task(bound.spec, overrides, seed, (generation, individual, seed)))
                 continue
             if stored.variables != values:
                 raise StudyError(
-                    f"--out {store.path.parent}: the stored evaluation of generation "
+                    f"{store.where}: the stored evaluation of generation "
                     f"{generation}, individual {individual} has other variables than the "
                     "algorithm asks now (did the code or the study change?); start again "
                     "in another folder")

@@ -106,9 +106,10 @@ def hypervolume_per_generation(found: Individuals) -> np.ndarray:
     return volumes
 
 
-def write_outputs(bound: BoundStudy, folder: Path) -> dict[str, object]:
+def write_outputs(bound: BoundStudy, folder: Path, store_url: str | None = None
+                  ) -> dict[str, object]:
     """Write ``pareto.csv``, ``pareto.png``, ``convergence.png`` and ``best/``; a summary."""
-    store = Store.open(folder, bound.study, create=False)
+    store = Store.open(folder, bound.study, store_url, create=False)
     try:
         found = individuals(bound, store)
         constraint_values = _constraint_metrics(bound, store, found)
@@ -127,10 +128,11 @@ def write_outputs(bound: BoundStudy, folder: Path) -> dict[str, object]:
 
 def _constraint_metrics(bound: BoundStudy, store: Store, found: Individuals) -> np.ndarray:
     values = np.full((found.generation.size, len(bound.study.constraints)), np.nan)
+    stored = {evaluation.key: evaluation for evaluation in store.evaluations()}
     for row, (generation, individual) in enumerate(zip(found.generation, found.individual,
                                                        strict=True)):
         for column, constraint in enumerate(bound.study.constraints):
-            measured = [metric_value(store.get(int(generation), int(individual), seed).metrics,
+            measured = [metric_value(stored[(int(generation), int(individual), seed)].metrics,
                                      constraint.metric)
                         for seed in bound.study.evaluation_seeds]
             if all(value is not None for value in measured):

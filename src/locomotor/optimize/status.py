@@ -1,58 +1,60 @@
-"""``locomotor optimize --status FOLDER``: where a study stands, read from its store alone."""
+"""``locomotor optimize --status FOLDER``: where a study stands, read from its store."""
 
 from __future__ import annotations
 
 import json
-import sqlite3
 from collections import Counter
 from pathlib import Path
 
-from locomotor.optimize.engine import metric_value
-from locomotor.optimize.store import STORE_NAME
-from locomotor.optimize.study import StudyError
+from locomotor.optimize.engine import STUDY_FILE, metric_value
+from locomotor.optimize.store import Store
+from locomotor.optimize.study import StudyError, study_from_jsonable
 
 
-def study_status(folder: Path) -> str:
+def study_status(folder: Path, store_url: str | None = None) -> str:
     """A few lines: the study, evaluations done of all, by status, and the best so far.
 
-    It reads the store without locking it (WAL), so it may run while the study does.
+    The SQLite store is in WAL mode, so this reads it while the study runs.
+
+    Args:
+        folder: The study's folder (its ``study.json`` names the study).
+        store_url: The database URL, for a study whose store is not its SQLite file.
 
     Raises:
-        StudyError: The folder holds no readable study store.
+        StudyError: The folder holds no study, or its store cannot be read.
     """
-    path = folder / STORE_NAME
-    if not path.exists():
-        raise StudyError(f"--status {folder}: holds no study store ({STORE_NAME})")
     try:
-        connection = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
-        study = json.loads(connection.execute(
-            "SELECT value FROM study WHERE key = 'study'").fetchone()[0])
-        rows = connection.execute(
-            "SELECT generation, status, metrics FROM evaluations").fetchall()
-        final = connection.execute("SELECT value FROM study WHERE key = 'final'").fetchone()
-        connection.close()
-    except (sqlite3.Error, TypeError, ValueError) as error:
-        raise StudyError(f"--status {folder}: {STORE_NAME} is not a study store "
-                         f"({error})") from None
-    settings = study["algorithm"]
-    per_generation = settings["pop_size"] * len(study["evaluation_seeds"])
-    total = settings["generations"] * per_generation
-    statuses = Counter(status for _, status, _ in rows)
-    generations = Counter(generation for generation, _, _ in rows)
+        recorded = json.loads((folder / STUDY_FILE).read_text())
+        study = study_from_jsonable(recorded["study"])
+    except OSError:
+        raise StudyError(f"--status {folder}: holds no study ({STUDY_FILE})") from None
+    except (ValueError, KeyError, TypeError) as error:
+        raise StudyError(f"--status {folder}: {STUDY_FILE} is not a study's ({error})") from None
+    store = Store.open(folder, study, store_url, create=False)
+    try:
+        evaluations = list(store.evaluations())
+        final = store.meta("final")
+    finally:
+        store.close()
+    settings = study.algorithm
+    per_generation = settings.pop_size * len(study.evaluation_seeds)
+    statuses = Counter(evaluation.status for evaluation in evaluations)
+    generations = Counter(evaluation.generation for evaluation in evaluations)
     complete = sum(1 for count in generations.values() if count >= per_generation)
+    counts = ", ".join(f"{n} {status}" for status, n in sorted(statuses.items()))
     lines = [
-        f"study {study['name']}: {study['experiment']}, {settings['name']} "
-        f"{settings['pop_size']} x {settings['generations']}, seed {study['seed']}",
-        f"evaluations: {len(rows)} of {total} ({', '.join(f'{n} {s}' for s, n in sorted(statuses.items()))})",  # noqa: E501
-        f"generations complete: {complete} of {settings['generations']}"
+        f"study {study.name}: {study.experiment}, {settings.name} {settings.pop_size} x "
+        f"{settings.generations}, seed {study.seed}, store {recorded.get('store')}",
+        f"evaluations: {len(evaluations)} of {settings.generations * per_generation} "
+        f"({counts or 'none yet'})",
+        f"generations complete: {complete} of {settings.generations}"
         + ("; finished" if final is not None else ""),
     ]
-    for objective in study["objectives"]:
-        values = [metric_value(json.loads(m), objective["metric"]) for _, status, m in rows
-                  if status == "ok" and m is not None]
+    for objective in study.objectives:
+        values = [metric_value(e.metrics, objective.metric) for e in evaluations
+                  if e.status == "ok"]
         values = [v for v in values if v is not None]
-        pick = max if objective["direction"] == "max" else min
+        pick = max if objective.direction == "max" else min
         best = f"{pick(values):.6g}" if values else "-"
-        lines.append(f"best {objective['metric']} ({objective['direction']}, one evaluation): "
-                     f"{best}")
+        lines.append(f"best {objective.metric} ({objective.direction}, one evaluation): {best}")
     return "\n".join(lines)

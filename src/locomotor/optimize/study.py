@@ -206,6 +206,19 @@ class Study:
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 
+def study_from_jsonable(data: dict[str, Any]) -> Study:
+    """The study :meth:`Study.to_jsonable` wrote (``study.json``, a store's record)."""
+    return Study(
+        experiment=data["experiment"],
+        variables=tuple(Variable(v["key"], v["low"], v["high"], tuple(v["choices"]),
+                                 v["integer"]) for v in data["variables"]),
+        objectives=tuple(Objective(**o) for o in data["objectives"]),
+        algorithm=AlgorithmSettings(**data["algorithm"]),
+        fixed=tuple(data["fixed"]),
+        constraints=tuple(Constraint(**c) for c in data["constraints"]),
+        seed=data["seed"], evaluation_seeds=tuple(data["evaluation_seeds"]), name=data["name"])
+
+
 _TOP_KEYS = {"experiment", "fixed", "seed", "evaluation_seeds", "constraints", "algorithm",
              "variables", "objectives", "name"}
 
