@@ -48,8 +48,9 @@ def test_work_integrates_the_absolute_power_of_every_joint():
 
 
 def test_the_cost_of_transport_is_work_per_weight_and_distance_and_worse_when_it_costs_more():
-    assert cost_of_transport(9.80665, 1.0, 1.0) == pytest.approx(1.0)
-    assert cost_of_transport(2 * 9.80665, 1.0, 1.0) > cost_of_transport(9.80665, 1.0, 1.0)
+    assert cost_of_transport(9.81, 9.81, 1.0) == pytest.approx(1.0)
+    assert cost_of_transport(2.0, 9.81, 1.0) > cost_of_transport(1.0, 9.81, 1.0)
+    assert cost_of_transport(1.0, 9.81, 2.0) < cost_of_transport(1.0, 9.81, 1.0)
     assert np.isnan(cost_of_transport(1.0, 1.0, 0.0))  # walked nowhere: no cost per metre
     assert np.isnan(cost_of_transport(1.0, 1.0, -0.1))
 

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from locomotor.analysis.energy import EnergyMetrics
 from locomotor.analysis.gait import debounce_contacts, gait_summary, roll_pitch_yaw
 from locomotor.analysis.walk_metrics import AttitudeMetrics, GaitMetrics, RunMetrics, by_leg
 from locomotor.bodies.similarity import model_joint_inertia, strouhal_squared
@@ -40,12 +41,12 @@ MIN_RUN_CYCLES = 0.06
 
 
 @dataclass(frozen=True, kw_only=True)
-class HexapodCpgMetrics(RunMetrics, GaitMetrics, AttitudeMetrics):
-    """Metrics of ``hexapod-cpg-v1``: the run, the gait after the warm-up, the attitude.
+class HexapodCpgMetrics(RunMetrics, GaitMetrics, AttitudeMetrics, EnergyMetrics):
+    """Metrics of ``hexapod-cpg-v1``: the run, the gait after the warm-up, the attitude, the cost.
 
     A run that recorded fewer than :data:`MIN_SAMPLES` samples (it went unstable at once)
-    has no gait to measure: every gait and attitude key and ``measured_from_s`` is then
-    None (``null`` in ``metrics.json``; earlier versions left those keys out).
+    has no gait to measure: every gait, attitude and energy key and ``measured_from_s``
+    is then None (``null`` in ``metrics.json``; earlier versions left those keys out).
 
     Attributes:
         measured_from_s: Start of the measured window, s (the warm-up, shortened where
@@ -148,6 +149,8 @@ def _walk_fields(
         fields.update(GaitMetrics.of_summary(summary, spec.leg_names))
         fields.update(AttitudeMetrics.of_summary(summary))
         fields.update(_phase_fields(summary, expected, spec.leg_names), measured_from_s=warmup)
+        distance = summary["speed_m_s"] * summary["duration_s"]
+        fields.update(EnergyMetrics.of_walk(hexapod, rec, warmup, record_dt, distance))
     k_joint = spec.joints.servo_kp + spec.joints.spring_k
     # The ThC of the first middle leg (L2): the joint the similarity is defined on.
     inertia = model_joint_inertia(hexapod.model, f"{spec.leg_names[1]}_ThC",

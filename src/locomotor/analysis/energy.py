@@ -10,15 +10,19 @@ and the cost of transport that work over the body's weight times the distance wa
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
 
 from locomotor.bodies.mjcf import Units
+from locomotor.metrics import Metrics, metric
 from locomotor.sim.index import LeggedIndex
 
-STANDARD_GRAVITY = 9.80665
-"""m/s^2, to turn a mass into a weight."""
-
+if TYPE_CHECKING:  # annotations only
+    from locomotor.sim.model import BodyModel
+    from locomotor.sim.recorder import Recording
 
 def servo_torque(model: mujoco.MjModel, index: LeggedIndex, joint_pos: np.ndarray,
                  joint_vel: np.ndarray, command: np.ndarray) -> np.ndarray:
@@ -72,13 +76,50 @@ def actuator_work(torque_si: np.ndarray, joint_vel: np.ndarray, dt: float) -> fl
     return float(np.abs(torque_si * joint_vel).sum() * dt)
 
 
-def cost_of_transport(work_j: float, mass_kg: float, distance_m: float) -> float:
+def cost_of_transport(work_j: float, weight_n: float, distance_m: float) -> float:
     """Work per weight per distance (dimensionless); NaN for no distance walked forward."""
     if not distance_m > 0:
         return float("nan")
-    return work_j / (mass_kg * STANDARD_GRAVITY * distance_m)
+    return work_j / (weight_n * distance_m)
 
 
 def torque_to_si(units: Units) -> float:
     """Newton metres per model torque unit (time is in seconds in every model)."""
     return units.mass * units.length**2
+
+
+@dataclass(frozen=True, kw_only=True)
+class EnergyMetrics(Metrics):
+    """What a walk cost its actuators over the measured window (None where not measured).
+
+    Attributes:
+        actuator_work_j: Work of all actuators, positive and negative alike, sampled at
+            the recording rate.
+        actuator_power_w: That work per second of the window.
+        cost_of_transport: The work over the body's weight times the distance walked
+            forward (dimensionless); None where it walked no distance forward.
+    """
+
+    actuator_work_j: float | None = metric(None, unit="J", better="lower")
+    actuator_power_w: float | None = metric(None, unit="W", better="lower")
+    cost_of_transport: float | None = metric(None, better="lower")
+
+    @staticmethod
+    def of_walk(body: BodyModel, rec: Recording, start_s: float, record_dt: float,
+                distance_m: float) -> dict[str, float]:
+        """The fields of a recorded walk from ``start_s`` on, as keyword arguments.
+
+        Args:
+            body: The compiled body the walk was recorded on.
+            rec: The recording.
+            start_s: Start of the measured window, s.
+            record_dt: Recording interval, s.
+            distance_m: Distance walked forward in the window, m.
+        """
+        keep = rec.time >= start_s
+        torque = servo_torque(body.model, body.index, rec.joint_pos[keep], rec.joint_vel[keep],
+                              rec.joint_cmd[keep]) * torque_to_si(body.body.units)
+        work = actuator_work(torque, rec.joint_vel[keep], record_dt)
+        window = keep.sum() * record_dt
+        return {"actuator_work_j": work, "actuator_power_w": work / window,
+                "cost_of_transport": cost_of_transport(work, body.weight, distance_m)}
