@@ -338,3 +338,34 @@ def test_a_postgresql_store_runs_a_study(tmp_path):
     result = run_study(bound, tmp_path / "pg", lambda: LocalBackend(1), store_url=url)
     local = run_study(bound, tmp_path / "local", lambda: LocalBackend(1))
     assert result.objectives.tobytes() == local.objectives.tobytes()
+
+
+def test_the_shipped_study_checks_and_its_best_config_runs_again_to_its_stored_metrics(
+        tmp_path, capsys):
+    # The shipped study, shrunk to 4 individuals x 1 generation of 1 s walks.
+    shipped = (Path(__file__).parents[1] / "studies" / "hexapod-cpg-speed-energy.toml")
+    text = shipped.read_text()
+    bound = bind_study(load_study(shipped))
+    assert len(bound.study.variables) >= 4
+    assert [o.direction for o in bound.study.objectives] == ["max", "min"]
+    small = (text.replace("pop_size = 32", "pop_size = 4").replace("generations = 20",
+                                                                    "generations = 1")
+             .replace('fixed = ["duration=3", "warmup_s=1"]',
+                      'fixed = ["duration=1", "warmup_s=0.5"]'))
+    study = tmp_path / "small.toml"
+    study.write_text(small)
+    out = tmp_path / "study"
+    assert main(["optimize", str(study), "--out", str(out), "--workers", "1",
+                 "--no-progress"]) == 0
+    best = out / "best" / "best-max-speed_m_per_s.json"
+    assert main(["run", "hexapod-cpg-v1", "--config", str(best), "--out",
+                 str(tmp_path / "again"), "--no-progress"]) == 0
+    again = json.loads((tmp_path / "again" / "metrics.json").read_text())
+    stored = [json.loads(m) for *_, status, m in stored_rows(out) if status == "ok"]
+    timing = {"wall_seconds", "real_time_factor"}
+    fastest = max(stored, key=lambda metrics: metrics["speed_m_per_s"])
+    # Every stored metric again, the wall-clock ones aside (the run adds a few of its own:
+    # compile time, whether it was interrupted, notes).
+    measured = set(fastest) - timing
+    assert len(measured) > 30
+    assert {k: again[k] for k in measured} == {k: fastest[k] for k in measured}
