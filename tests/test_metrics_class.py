@@ -86,3 +86,14 @@ def test_metrics_are_frozen_and_a_bad_direction_is_refused():
         toy().speed_m_s = 1.0  # type: ignore[misc]
     with pytest.raises(ValueError, match="better = 'up'"):
         metric(better="up")  # type: ignore[arg-type]
+
+
+def test_show_metrics_lists_each_key_with_its_unit_direction_and_meaning(capsys):
+    from locomotor.cli import main
+
+    assert main(["show", "hexapod-cpg-v1", "--metrics"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "speed_m_per_s [m/s] (higher is better): Forward speed along the heading at the " \
+           "end of the warm-up." in lines
+    assert any(line.startswith("cost_of_transport (lower is better): ") for line in lines)
+    assert any(line.startswith("duty_factor.*: ") for line in lines)
