@@ -22,6 +22,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.hexapod_cpg:HexapodCpgConfig",
         run="locomotor.experiments.hexapod_cpg:run",
         evaluate="locomotor.experiments.hexapod_cpg:evaluate",
+        metrics="locomotor.analysis.cpg_walk:HexapodCpgMetrics",
         outputs=(*_WALK, "joint_traces.png", "com_path.png", "attitude.png"),
     ),
     ExperimentSpec(
@@ -30,6 +31,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.hexapod_cpg:HexapodCpgStepConfig",
         run="locomotor.experiments.hexapod_cpg:run",
         evaluate="locomotor.experiments.hexapod_cpg:evaluate",
+        metrics="locomotor.analysis.cpg_walk:HexapodCpgStepMetrics",
         outputs=(*_WALK, "joint_traces.png", "com_path.png", "attitude.png"),
     ),
     ExperimentSpec(
@@ -38,6 +40,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.mb_readout:MbReadoutConfig",
         run="locomotor.experiments.mb_readout:run",
         evaluate="locomotor.experiments.mb_readout:evaluate",
+        metrics="locomotor.analysis.readout:MbReadoutMetrics",
         outputs=(*_RUN, "readout_fig3.npz", "readout_fig4.npz", "windows.npz",
                  "mse.png", "target_vs_output.png", "raster.png", "interpolation.png"),
     ),
@@ -67,6 +70,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.sns_strain_filter:SnsStrainFilterConfig",
         run="locomotor.experiments.sns_strain_filter:run",
         evaluate="locomotor.experiments.sns_strain_filter:evaluate",
+        metrics="locomotor.analysis.strain_filter:StrainFilterMetrics",
         outputs=(*_RUN, "traces.npz", "strain_responses.png", "peak_vs_loading_rate.png"),
     ),
     ExperimentSpec(
@@ -77,6 +81,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.sns_proprioception:SnsProprioceptionConfig",
         run="locomotor.experiments.sns_proprioception:run",
         evaluate="locomotor.experiments.sns_proprioception:evaluate",
+        metrics="locomotor.analysis.proprioception:ProprioceptionMetrics",
         outputs=(*_RUN, "traces.npz", "proprioception.png"),
     ),
     ExperimentSpec(
@@ -86,6 +91,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.sns_joint:SnsJointConfig",
         run="locomotor.experiments.sns_joint:run",
         evaluate="locomotor.experiments.sns_joint:evaluate",
+        metrics="locomotor.analysis.joint_response:SnsJointMetrics",
         outputs=(*_RUN, "traces.npz", "joint_response.png", "joint_response_commands.png"),
     ),
     ExperimentSpec(
