@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from locomotor.analysis.gait import gait_summary
+from locomotor.analysis.sns_walk_metrics import MEASURED_KEYS, peak_shares
 from locomotor.bodies.hexapod import drosophibot
 from locomotor.experiments import sns_walk
 from locomotor.experiments.config import ConfigError, apply_overrides
@@ -26,7 +27,7 @@ def _walk(**settings):
     prepared = sns_walk.prepare(config)
     result = prepared.loop.run(config.duration, np.random.default_rng(0))
     assert result.unstable is None
-    return sns_walk.walk_metrics(prepared, result)
+    return sns_walk.measure_walk(prepared, result).as_dict()
 
 
 @pytest.fixture(scope="module")
@@ -66,9 +67,9 @@ def test_the_reflex_keeps_the_feet_out_of_the_ground(forward):
 def test_the_load_peak_is_placed_within_each_interval():
     rising = np.tile(np.arange(10.0), 3)  # three intervals, each peaking at its end
     intervals = [(0, 10), (10, 20), (20, 30)]
-    assert sns_walk._peak_shares(rising, intervals) == pytest.approx(1.0)
-    assert sns_walk._peak_shares(-rising, intervals) == pytest.approx(0.0)
-    assert sns_walk._peak_shares(rising, [(0, 2)]) is None  # too short to place a peak
+    assert peak_shares(rising, intervals) == pytest.approx(1.0)
+    assert peak_shares(-rising, intervals) == pytest.approx(0.0)
+    assert peak_shares(rising, [(0, 2)]) is None  # too short to place a peak
 
 
 def test_the_front_legs_load_peaks_late_in_stance_the_others_early(forward):
@@ -189,7 +190,7 @@ def test_a_walk_unstable_before_its_warm_up_ends_reports_what_it_has(forward, tm
     assert "t = 0.5000" in metrics["unstable"] and "BADCTRL" in metrics["unstable"]
     _, healthy = forward
     assert metrics.keys() == healthy.keys()  # the same report, with what is missing None
-    for key in sns_walk.MEASURED_KEYS:
+    for key in MEASURED_KEYS:
         assert metrics[key] is None, key
     assert metrics["sim_seconds"] == pytest.approx(0.51)
     assert metrics["ctr_reflex_r_squared"] == healthy["ctr_reflex_r_squared"]

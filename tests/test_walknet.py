@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from locomotor.analysis.gait import gait_summary
+from locomotor.analysis.walknet_compare_metrics import WalknetCompareMetrics
+from locomotor.analysis.walknet_metrics import WalknetMetrics
 from locomotor.bodies.hexapod import fly
 from locomotor.control.walknet import kernel
 from locomotor.control.walknet.controller import WalknetController, WalknetParams
@@ -22,6 +24,7 @@ from locomotor.control.walknet.tuning import MOTOR_NEURONS, S1, S2, S11, S12, f_
 from locomotor.sim.loop import hexapod_loop
 from locomotor.sim.observation import Observation
 from locomotor.sim.rates import Rates
+from support.metric_keys import undeclared
 
 
 def walknet_config(**settings):
@@ -248,6 +251,9 @@ def test_walknet_experiment_writes_its_outputs(tmp_path):
                                    push_interval_s=0.5)
     metrics = walknet.run(config, RunOptions(out_dir=tmp_path, progress=False))
     assert metrics["falls"] == 0 and metrics["speed_bl_per_s"] > 0.5
+    assert metrics["pushes"] >= 1  # a key written only under pushes, declared all the same
+    written = __import__("json").loads((tmp_path / "metrics.json").read_text())
+    assert undeclared(written, WalknetMetrics) == []
     for name in ("metrics.json", "events.json", "timeseries.npz", "stepping_diagram.png",
                  "leg_phases.png", "attitude.png"):
         assert (tmp_path / name).exists(), name
@@ -327,6 +333,7 @@ def test_compare_experiment_runs_its_four_arms(tmp_path):
     summary = walknet_compare.run(config, RunOptions(out_dir=tmp_path, progress=False))
     metrics = __import__("json").loads((tmp_path / "metrics.json").read_text())
     assert set(metrics["arms"]) == set(walknet_compare.ARMS)
+    assert undeclared(metrics, WalknetCompareMetrics) == []
     assert metrics["arms"]["rules_off"]["rules"] == "off"
     assert metrics["arms"]["attitude_on"]["attitude"] == "on"
     assert metrics["arms"]["attitude_on"]["perturb"] == "terrain"
@@ -432,7 +439,7 @@ def _arm(**settings):
     prepared = walknet.prepare(config)
     result = prepared.loop.run(config.duration, np.random.default_rng(0))
     assert result.unstable is None
-    return walknet.walk_metrics(prepared, result)
+    return walknet.measure_walk(prepared, result).as_dict()
 
 
 def test_attitude_control_levels_the_body_on_uneven_terrain():

@@ -227,17 +227,32 @@ def finish_run(
     numba compile time since the :func:`watch_run` around the run began (without one,
     since the process began): ``wall_seconds`` and ``real_time_factor`` leave it out.
     """
+    write_video(out_dir, video)
+    ending = run_ending(notes)
+    metrics.setdefault("compile_seconds", ending.pop("compile_seconds"))
+    metrics.update(ending)
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    return metrics
+
+
+def write_video(out_dir: Path, video: VideoRecorder | None) -> None:
+    """Write ``video.mp4`` into ``out_dir`` when a video was recorded, and close it."""
     if video is not None:
         with stage(f"writing video.mp4 ({len(video.frames)} frames)"):
             video.write(out_dir / "video.mp4")
         video.close()
+
+
+def run_ending(notes: list[str]) -> dict[str, object]:
+    """The keys a run's metrics end with, as :func:`finish_run` sets them.
+
+    ``compile_seconds``: numba compile time since the :func:`watch_run` around the run
+    began (without one, since the process began); ``interrupted``: whether Ctrl-C stopped
+    the run; ``notes``: ``notes``.
+    """
     watch = _WATCH.get()
-    metrics.setdefault("compile_seconds",
-                       compile_seconds() - (watch.compiled_before if watch is not None else 0.0))
-    metrics["interrupted"] = interrupted()
-    metrics["notes"] = notes
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    return metrics
+    compiled = compile_seconds() - (watch.compiled_before if watch is not None else 0.0)
+    return {"compile_seconds": compiled, "interrupted": interrupted(), "notes": notes}
 
 
 def start_run(out_dir: Path | str, config: object, seed: int) -> Path:

@@ -10,8 +10,8 @@ Four walks of ``walknet-v1`` from the same tripod start and seed:
 
 from __future__ import annotations
 
+import dataclasses
 import json
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,20 +19,21 @@ from typing import Any
 
 import numpy as np
 
-from locomotor.analysis.gait import debounce_contacts, roll_pitch_yaw, tripod_coordination_strength
-from locomotor.bodies.legs import LEG_NAMES
-from locomotor.control.walknet.analysis import phase_series, tripod_error
+from locomotor.analysis.walknet_compare_metrics import WalknetCompareMetrics, comparison_metrics
+from locomotor.analysis.walknet_plots import plot_attitude_comparison, plot_rules
 from locomotor.control.walknet.controller import WalknetParams
 from locomotor.experiments.config import ConfigError
 from locomotor.experiments.output import start_run
 from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.shape import write_metrics
 from locomotor.experiments.walknet import (
     Perturb,
     PreparedWalknet,
     WalknetConfig,
+    measure_walk,
     prepare,
-    walk_metrics,
 )
+from locomotor.parameters import check_fields, param
 from locomotor.sim.loop import RunResult, interrupted
 
 ARMS = ("rules_off", "rules_on", "attitude_off", "attitude_on")
@@ -59,22 +60,26 @@ class WalknetCompareConfig:
         warmup_s: Seconds skipped by the metrics.
     """
 
-    duration: float = 20.0
-    period_s: float = 0.2
-    push_force_bw: float = 0.05
-    push_interval_s: float = 1.0
-    terrain_amplitude_bl: float = 0.1
-    terrain_cell_bl: float = 0.25
-    terrain_seed: int = 3
-    attitude_kp: float = 10.0
-    attitude_kd: float = 1.0
-    attitude_ki: float = 2.0
-    attitude_deadband_deg: float = 0.3
-    window_s: float = 2.0
-    warmup_s: float = 1.0
+    duration: float = param(20.0, unit="s", low=0.0, low_open=True)
+    period_s: float = param(0.2, unit="s", low=0.0, low_open=True)
+    push_force_bw: float = param(0.05, low=0.0, low_open=True)
+    push_interval_s: float = param(1.0, unit="s", low=0.0, low_open=True)
+    terrain_amplitude_bl: float = param(0.1, low=0.0, high=0.3, low_open=True, high_open=True)
+    terrain_cell_bl: float = param(0.25, low=0.0, high=2.0, low_open=True)
+    terrain_seed: int = param(3, low=0, integer=True)
+    attitude_kp: float = param(10.0, unit="1/s", low=0.0)
+    attitude_kd: float = param(1.0, low=0.0)
+    attitude_ki: float = param(2.0, unit="1/s", low=0.0)
+    attitude_deadband_deg: float = param(0.3, unit="deg", low=0.0)
+    window_s: float = param(2.0, unit="s", low=0.0, low_open=True)
+    warmup_s: float = param(1.0, unit="s", low=0.0)
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.window_s) and 0 < self.window_s <= self.duration):
+        try:
+            check_fields(self)
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
+        if self.window_s > self.duration:
             raise ConfigError(
                 f"window_s = {self.window_s!r}: expected seconds in (0, duration = "
                 f"{self.duration!r}]"
@@ -112,68 +117,6 @@ class WalknetCompareConfig:
         )
 
 
-def tcs_over_time(contacts: np.ndarray, dt: float, window_s: float) -> tuple[np.ndarray, ...]:
-    """TCS in consecutive windows: ``(window centres s, tcs)`` (NaN without an episode)."""
-    size = max(2, round(window_s / dt))
-    centres, values = [], []
-    for start in range(0, contacts.shape[0] - size + 1, size):
-        centres.append((start + 0.5 * size) * dt)
-        values.append(tripod_coordination_strength(contacts[start : start + size], dt))
-    return np.array(centres), np.array(values)
-
-
-def _plot_rules(runs: dict[str, tuple[PreparedWalknet, RunResult]], config: WalknetCompareConfig,
-                path: Path) -> None:
-    import matplotlib.pyplot as plt
-
-    from locomotor.analysis.plots import plot_stepping_diagram
-
-    figure, axes = plt.subplots(2, 2, figsize=(13, 7), gridspec_kw={"height_ratios": [1, 1]})
-    for column, arm in enumerate(("rules_off", "rules_on")):
-        prepared, result = runs[arm]
-        rec = result.recording
-        dt = prepared.config.rates.record_dt
-        contacts = debounce_contacts(rec.foot_contact, max(1, round(0.06 * config.period_s / dt)))
-        # The last ten cycles: by then the unruled tripod has drifted apart.
-        first = slice(max(0, len(rec) - round(10 * config.period_s / dt)), None)
-        plot_stepping_diagram(contacts[first], dt, LEG_NAMES, ax=axes[0, column],
-                              title=f"rules {arm.split('_')[1]}: last 10 cycles")
-        times, phases = phase_series(prepared.controller.events, 0.0)
-        error = np.nanmax(tripod_error(phases), axis=1)
-        centres, tcs = tcs_over_time(contacts, dt, config.window_s)
-        ax = axes[1, column]
-        ax.plot(times, error, lw=1, label="largest leg phase error from a tripod (cycles)")
-        ax.plot(centres, tcs, "o-", label=f"TCS per {config.window_s:g} s")
-        ax.set(xlabel="time (s)", ylim=(-0.02, 1.02))
-        ax.legend(fontsize=8, loc="center right")
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
-
-
-def _plot_attitude(runs: dict[str, tuple[PreparedWalknet, RunResult]], path: Path) -> None:
-    import matplotlib.pyplot as plt
-
-    figure, axes = plt.subplots(3, 2, figsize=(12, 7), sharex=True, sharey="row")
-    for column, arm in enumerate(("attitude_off", "attitude_on")):
-        rec = runs[arm][1].recording
-        rpy = np.degrees(roll_pitch_yaw(rec.body_quat))
-        for row, name in enumerate(("roll", "pitch", "yaw")):
-            axes[row, column].plot(rec.time, rpy[:, row], lw=0.8)
-            axes[row, column].set_ylabel(f"{name} (deg)")
-        axes[0, column].set_title(f"attitude control {arm.split('_')[1]}, uneven terrain")
-        axes[2, column].set_xlabel("time (s)")
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
-
-
-def _reduction(off: float | None, on: float | None) -> float | None:
-    if off is None or on is None or off <= 0:
-        return None
-    return 1.0 - on / off
-
-
 @dataclass
 class CompareResult:
     """What :func:`evaluate` gives: the arms that walked, measured; nothing written.
@@ -192,7 +135,7 @@ class CompareResult:
     seed: int
     prepared: dict[str, PreparedWalknet]
     runs: dict[str, RunResult]
-    metrics: dict[str, Any]
+    metrics: WalknetCompareMetrics
 
 
 def prepare_arms(config: WalknetCompareConfig) -> dict[str, PreparedWalknet]:
@@ -228,42 +171,10 @@ def simulate(
         runs[arm] = prepared[arm].loop.run(config.duration, np.random.default_rng(seed),
                                            progress=progress)
     with stage(f"measuring the {'four walks' if len(runs) == len(ARMS) else 'walks'}"):
-        arms = {arm: walk_metrics(prepared[arm], runs[arm]) if arm in runs else None
+        arms = {arm: measure_walk(prepared[arm], runs[arm]) if arm in runs else None
                 for arm in ARMS}
-    return CompareResult(config, seed, prepared, runs, comparison_metrics(arms, seed))
-
-
-def comparison_metrics(arms: dict[str, dict[str, Any] | None], seed: int) -> dict[str, Any]:
-    """Every arm's metrics and the comparisons of the two pairs."""
-    def metric(arm: str, key: str) -> Any:
-        return None if arms[arm] is None else arms[arm].get(key)
-
-    return {
-        "arms": arms,
-        "phase_drift_cycles_rules_off": metric("rules_off", "phase_drift_cycles"),
-        "phase_drift_cycles_rules_on": metric("rules_on", "phase_drift_cycles"),
-        "max_tripod_phase_error_rules_off": metric("rules_off", "max_tripod_phase_error"),
-        "max_tripod_phase_error_rules_on": metric("rules_on", "max_tripod_phase_error"),
-        "tcs_rules_off": metric("rules_off", "tcs"),
-        "tcs_rules_on": metric("rules_on", "tcs"),
-        "rms_roll_reduction": _reduction(metric("attitude_off", "rms_roll_deg"),
-                                         metric("attitude_on", "rms_roll_deg")),
-        "rms_pitch_reduction": _reduction(metric("attitude_off", "rms_pitch_deg"),
-                                          metric("attitude_on", "rms_pitch_deg")),
-        # About level, a constant tilt removed counts as levelling; about the mean it does
-        # not, so both are reported, and the mean tilt of each arm beside them.
-        "rms_roll_about_mean_reduction": _reduction(
-            metric("attitude_off", "rms_roll_about_mean_deg"),
-            metric("attitude_on", "rms_roll_about_mean_deg")),
-        "rms_pitch_about_mean_reduction": _reduction(
-            metric("attitude_off", "rms_pitch_about_mean_deg"),
-            metric("attitude_on", "rms_pitch_about_mean_deg")),
-        **{f"{key}_{arm}": metric(arm, key)
-           for arm in ("attitude_off", "attitude_on")
-           for key in ("rms_roll_deg", "rms_pitch_deg", "rms_roll_about_mean_deg",
-                       "rms_pitch_about_mean_deg", "mean_roll_deg", "mean_pitch_deg")},
-        "seed": seed,
-    }
+    metrics = dataclasses.replace(comparison_metrics(arms, seed), interrupted=interrupted())
+    return CompareResult(config, seed, prepared, runs, metrics)
 
 
 def report(result: CompareResult, out_dir: Path | str) -> dict[str, Any]:
@@ -273,19 +184,26 @@ def report(result: CompareResult, out_dir: Path | str) -> dict[str, Any]:
     log, ``rules_comparison.png`` and ``attitude_comparison.png`` (each once both of its
     arms walked).
     """
-    from locomotor.experiments.output import finish_run, stage
+    from locomotor.experiments.output import run_ending, stage
 
     folder = start_run(out_dir, result.config, result.seed)
     for arm in result.runs:
         (folder / f"{arm}_events.json").write_text(json.dumps(
             [[round(t, 9), leg, code] for t, leg, code in result.prepared[arm].controller.events]))
-    walked = {arm: (result.prepared[arm], run) for arm, run in result.runs.items()}
+    walked = {arm: (run.recording, result.prepared[arm].controller.events)
+              for arm, run in result.runs.items()}
+    config = result.config
     with stage("writing the plots"):
         if {"rules_off", "rules_on"} <= set(walked):
-            _plot_rules(walked, result.config, folder / "rules_comparison.png")
+            plot_rules({"off": walked["rules_off"], "on": walked["rules_on"]},
+                       folder / "rules_comparison.png",
+                       record_dt=result.prepared["rules_off"].config.rates.record_dt,
+                       period_s=config.period_s, window_s=config.window_s)
         if {"attitude_off", "attitude_on"} <= set(walked):
-            _plot_attitude(walked, folder / "attitude_comparison.png")
-    return finish_run(folder, dict(result.metrics), None, [])
+            plot_attitude_comparison({"off": walked["attitude_off"][0],
+                                      "on": walked["attitude_on"][0]},
+                                     folder / "attitude_comparison.png")
+    return write_metrics(folder, result.metrics.ended(**run_ending([])))
 
 
 def run(config: WalknetCompareConfig, options: RunOptions) -> dict[str, Any]:

@@ -51,6 +51,7 @@ from locomotor.control.walknet.reference import (
 )
 from locomotor.control.walknet.tuning import MOTOR_NEURONS, N_MOTOR, LegTuning, tune
 from locomotor.neural import izhikevich as iz
+from locomotor.parameters import param
 from locomotor.sim.model import HexapodModel
 from locomotor.sim.observation import Observation
 from locomotor.sim.rates import neural_substeps
@@ -100,25 +101,25 @@ class WalknetParams:
         initial_noise_mv: Spread of the motor neurons' initial voltage (from the seed), mV.
     """
 
-    period_s: float = 0.2
+    period_s: float = param(0.2, unit="s", low=0.0, low_open=True)
     path: TipPath = field(default_factory=TipPath)
     preset: str = "arena_class_1"
-    neural_dt_ms: float = 0.25
-    rate_tau_ms: float = 5.0
-    max_rate_hz: float = 200.0
+    neural_dt_ms: float = param(0.25, unit="ms", low=0.0, low_open=True)
+    rate_tau_ms: float = param(5.0, unit="ms", low=0.0, low_open=True)
+    max_rate_hz: float = param(200.0, unit="Hz", low=0.0, low_open=True)
     rules: bool = True
     attitude: bool = False
-    attitude_kp: float = 10.0
-    attitude_kd: float = 1.0
-    attitude_ki: float = 2.0
-    posture_gain: float = 50.0
-    posture_limit_deg: float = 20.0
-    attitude_deadband_deg: float = 0.3
-    tilt_tau_ms: float = 20.0
-    posture_tau_ms: float = 200.0
-    gc_hold_ms: float = 10.0
-    min_dwell: float = 0.3
-    initial_noise_mv: float = 2.0
+    attitude_kp: float = param(10.0, unit="1/s", low=0.0)
+    attitude_kd: float = param(1.0, low=0.0)
+    attitude_ki: float = param(2.0, unit="1/s", low=0.0)
+    posture_gain: float = param(50.0, unit="1/s", low=0.0)
+    posture_limit_deg: float = param(20.0, unit="deg", low=0.0)
+    attitude_deadband_deg: float = param(0.3, unit="deg", low=0.0)
+    tilt_tau_ms: float = param(20.0, unit="ms", low=0.0, low_open=True)
+    posture_tau_ms: float = param(200.0, unit="ms", low=0.0, low_open=True)
+    gc_hold_ms: float = param(10.0, unit="ms", low=0.0)
+    min_dwell: float = param(0.3, low=0.0, high=1.0, high_open=True)
+    initial_noise_mv: float = param(2.0, unit="mV", low=0.0)
 
     def __post_init__(self) -> None:
         for name in ("period_s", "neural_dt_ms", "rate_tau_ms", "max_rate_hz", "tilt_tau_ms",

@@ -26,6 +26,7 @@ import numpy as np
 
 from locomotor.bodies.contract import require_leg_count
 from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
+from locomotor.parameters import param
 from locomotor.sim.kinematics import LegKinematics
 from locomotor.sim.model import HexapodModel
 
@@ -51,12 +52,16 @@ class TipPath:
             middle and hind legs, body lengths (positive forward).
     """
 
-    stride_bl: float = 0.22
-    lift_bl: float = 0.08
-    duty: float = 0.5
-    early_swing: float = 0.35
-    overshoot: float = 0.08
-    shift_bl: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    stride_bl: float = param(0.22, unit="body lengths", low=0.0, high=1.0, low_open=True,
+                             high_open=True)
+    lift_bl: float = param(0.08, unit="body lengths", low=0.0, high=0.5, low_open=True,
+                           high_open=True)
+    duty: float = param(0.5, low=0.0, high=1.0, low_open=True, high_open=True)
+    early_swing: float = param(0.35, low=0.0, high=1.0, low_open=True, high_open=True)
+    overshoot: float = param(0.08, low=0.0, high=0.5, high_open=True)
+    shift_bl: tuple[float, float, float] = param((0.0, 0.0, 0.0), unit="body lengths",
+                                                 low=-0.5, high=0.5, low_open=True,
+                                                 high_open=True)
 
     def __post_init__(self) -> None:
         for name, low, high in (
