@@ -51,6 +51,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.walknet:WalknetConfig",
         run="locomotor.experiments.walknet:run",
         evaluate="locomotor.experiments.walknet:evaluate",
+        metrics="locomotor.analysis.walknet_metrics:WalknetMetrics",
         outputs=(*_WALK, "events.json", "attitude.png", "leg_phases.png"),
     ),
     ExperimentSpec(
@@ -60,6 +61,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.walknet_compare:WalknetCompareConfig",
         run="locomotor.experiments.walknet_compare:run",
         evaluate="locomotor.experiments.walknet_compare:evaluate",
+        metrics="locomotor.analysis.walknet_compare_metrics:WalknetCompareMetrics",
         outputs=(*_RUN, *(f"{arm}_events.json" for arm in _WALKNET_COMPARE_ARMS),
                  "rules_comparison.png", "attitude_comparison.png"),
     ),
@@ -101,6 +103,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.sns_walk:SnsWalkConfig",
         run="locomotor.experiments.sns_walk:run",
         evaluate="locomotor.experiments.sns_walk:evaluate",
+        metrics="locomotor.analysis.sns_walk_metrics:SnsWalkMetrics",
         outputs=(*_WALK, "wiring.txt", "com_path.png", "joint_traces.png",
                  "load_and_strain.png"),
     ),
