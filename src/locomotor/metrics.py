@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import types
 import typing
 from collections.abc import Mapping
 from typing import Any, Literal
@@ -182,10 +183,21 @@ def _declared_keys(cls: type, path: str) -> typing.Iterator[MetricKey]:
             yield from _declared_keys(sub, key)
             continue
         info = info_of(field)
-        if typing.get_origin(annotation) in (dict, Mapping):
-            item = nested_class(typing.get_args(annotation)[-1])
+        mapping = _mapping_annotation(annotation)
+        if mapping is not None:
+            item = nested_class(typing.get_args(mapping)[-1])
             if item is not None and issubclass(item, Metrics):  # e.g. one per arm
                 yield from _declared_keys(item, f"{key}.*")
                 continue
             key = f"{key}.*"
         yield MetricKey(key, annotation, info.unit, info.better, docs.get(field.name, ""))
+
+
+def _mapping_annotation(annotation: Any) -> Any:
+    """The ``dict[...]`` of a mapping field (``dict[...] | None`` too), else None."""
+    candidates = [annotation]
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        candidates = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if len(candidates) == 1 and typing.get_origin(candidates[0]) in (dict, Mapping):
+        return candidates[0]
+    return None

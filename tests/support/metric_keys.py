@@ -10,7 +10,8 @@ def undeclared(written: dict[str, Any], metrics_class: type) -> list[str]:
 
     A declared key (``Metrics.keys()``) covers what lies below it; ``*`` in a declared key
     stands for any one name (a leg, an arm). A null value covers the keys a class declares
-    below it (an optional nested metrics, e.g. a memory not trained).
+    below it (an optional nested metrics, e.g. a memory not trained), and so does an empty
+    mapping (per-leg values of no leg).
     """
     declared = [key.key.split(".") for key in metrics_class.keys()]
 
@@ -20,7 +21,7 @@ def undeclared(written: dict[str, Any], metrics_class: type) -> list[str]:
                    for key in declared)
 
     def walk(value: Any, parts: list[str]) -> list[str]:
-        if covered(parts, below=value is None):
+        if covered(parts, below=value is None or value == {}):
             return []
         if isinstance(value, dict) and value:
             return [path for name, item in value.items() for path in walk(item, [*parts, name])]
