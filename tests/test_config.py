@@ -240,3 +240,34 @@ def test_a_bad_config_file_is_refused_naming_the_file_and_key(tmp_path, text, me
         path.write_text(text)
     with pytest.raises(ConfigError, match=message):
         load_config_file(path, ToyConfig)
+
+
+def _numeric(annotation) -> bool:
+    """Whether a field holds numbers: a number, an optional one, or a tuple of them."""
+    import numbers
+    import types
+    import typing
+
+    candidates = [annotation]
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        candidates = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if len(candidates) != 1:
+        return False
+    kind = candidates[0]
+    if typing.get_origin(kind) is tuple:
+        items = [a for a in typing.get_args(kind) if a is not Ellipsis]
+        return bool(items) and all(_numeric(a) for a in items)
+    return isinstance(kind, type) and issubclass(kind, numbers.Real) and kind is not bool
+
+
+def test_every_number_of_every_experiments_config_declares_its_range():
+    # What `locomotor show` prints and an optimiser searches within: no numeric leaf of
+    # any registered experiment is left without a declared range.
+    from locomotor.experiments.registry import experiments
+    from locomotor.parameters import walk_fields
+
+    missing = [f"{experiment_id}: {entry.key}"
+               for experiment_id, experiment in experiments().items()
+               for entry in walk_fields(experiment.default_config)
+               if _numeric(entry.annotation) and entry.bounds is None]
+    assert missing == []
