@@ -12,12 +12,18 @@ import time
 import pytest
 
 from locomotor.experiments import climb_learn
-from locomotor.experiments.config import ConfigError
+from locomotor.experiments.config import ConfigError, apply_overrides
 from locomotor.experiments.registry import RunOptions
 from locomotor.learn.campaign import best_climb, read_log
 
 # Short trials keep the test quick: 3 events of 2 cycles each.
-SHORT = {"trials": 3, "max_events": 3, "attempt_cycles": 2.0}
+SHORT = ("trials=3", "max_events=3", "attempt_cycles=2.0")
+
+
+def _config(*overrides):
+    """The short campaign's config with ``key=value`` overrides, as ``--set`` gives them."""
+    return apply_overrides(climb_learn.ClimbLearnConfig(), [*SHORT, *overrides],
+                           "climb-learn-v1")
 
 
 def _log(folder):
@@ -50,7 +56,7 @@ def _copy(source, folder, config=True, lines=None):
 @pytest.fixture(scope="module")
 def straight(tmp_path_factory):
     out = tmp_path_factory.mktemp("straight")
-    metrics = climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
+    metrics = climb_learn.run(_config(),
                               RunOptions(out_dir=out, seed=4, progress=False))
     return out, metrics
 
@@ -68,13 +74,14 @@ def test_every_trial_and_event_is_logged(straight):
 def test_a_killed_campaign_resumes_without_redoing_or_losing_a_trial(straight, tmp_path,
                                                                       progress, capsys):
     out = tmp_path / "killed"
-    args = json.dumps(SHORT)
     script = (
-        "import json, sys; from pathlib import Path\n"
+        "import sys; from pathlib import Path\n"
         "from locomotor.experiments import climb_learn\n"
+        "from locomotor.experiments.config import apply_overrides\n"
         "from locomotor.experiments.registry import RunOptions\n"
-        f"climb_learn.run(climb_learn.ClimbLearnConfig(**json.loads({args!r})),"
-        f" RunOptions(out_dir=Path({str(out)!r}), seed=4, progress=False))\n"
+        f"config = apply_overrides(climb_learn.ClimbLearnConfig(), {list(SHORT)!r}, 'x')\n"
+        f"climb_learn.run(config, RunOptions(out_dir=Path({str(out)!r}), seed=4,"
+        f" progress=False))\n"
     )
     process = subprocess.Popen([sys.executable, "-c", script])
     log = out / "trials.jsonl"
@@ -86,7 +93,7 @@ def test_a_killed_campaign_resumes_without_redoing_or_losing_a_trial(straight, t
     finished = _log(out)
     assert 1 <= len(finished) < 3  # killed part-way, after at least one trial
     capsys.readouterr()
-    metrics = climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
+    metrics = climb_learn.run(_config(),
                               RunOptions(out_dir=out, seed=4, progress=True))
     assert metrics["trials_run_this_call"] == 3 - len(finished)
     # It says in one line that it resumes, and from which trial; progress counts on from there.
@@ -108,7 +115,7 @@ def test_a_cut_line_is_dropped_and_rerun(straight, tmp_path, capsys):
     out = _copy(straight[0], tmp_path / "cut", lines=lambda log: [log[0], log[1][:40]])
     assert read_log_contents(out / "trials.jsonl").cut_line == 2
     assert len(read_log(out / "trials.jsonl")) == 1
-    metrics = climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
+    metrics = climb_learn.run(_config(),
                               RunOptions(out_dir=out, seed=4, progress=False))
     assert metrics["trials_run_this_call"] == 2 and _log(out) == _log(straight[0])
     said = capsys.readouterr().err.splitlines()  # the drop is said, in one line
@@ -129,43 +136,44 @@ def test_a_corrupt_line_before_the_last_is_refused_with_its_number(straight, tmp
         read_log(log)
     before = log.read_text()
     with pytest.raises(ConfigError, match="line 2 is not JSON"):
-        climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
+        climb_learn.run(_config(),
                         RunOptions(out_dir=out, seed=4, progress=False))
     assert log.read_text() == before  # nothing dropped, nothing run
 
 
 def test_a_campaign_is_extended_by_more_trials_and_not_cut_short(straight, tmp_path, capsys):
     out = tmp_path / "extended"
-    two = {**SHORT, "trials": 2}
-    climb_learn.run(climb_learn.ClimbLearnConfig(**two), RunOptions(out_dir=out, seed=4))
+    two = _config("trials=2")
+    climb_learn.run(two, RunOptions(out_dir=out, seed=4))
     assert "resuming" not in capsys.readouterr().err  # a new campaign does not resume
-    metrics = climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
+    metrics = climb_learn.run(_config(),
                               RunOptions(out_dir=out, seed=4, progress=False))
     assert metrics["trials_run_this_call"] == 1 and _log(out) == _log(straight[0])
     log = out / "trials.jsonl"
     assert capsys.readouterr().err.splitlines() == [
         f"climb-learn-v1: resuming at trial 3 of 3 (2 logged in {log})"]
-    metrics = climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
+    metrics = climb_learn.run(_config(),
                               RunOptions(out_dir=out, seed=4, progress=False))
     assert metrics["trials_run_this_call"] == 0
     assert capsys.readouterr().err.splitlines() == [
         f"climb-learn-v1: all 3 trials are logged in {log} already; none to run"]
     with pytest.raises(ConfigError, match="holds 3 trials already"):
-        climb_learn.run(climb_learn.ClimbLearnConfig(**two), RunOptions(out_dir=out, seed=4))
+        climb_learn.run(two, RunOptions(out_dir=out, seed=4))
 
 
 @pytest.mark.parametrize(("change", "seed", "says"), [
-    ({}, 5, "(seed = 4 there, 5 now)"),
-    ({"step_height": 1.4e-3}, 4, "(step_height = 0.0009 there, 0.0014 now)"),
-    ({"max_events": 4, "retest_phase": 0.1}, 6,
-     "(max_events = 3 there, 4 now; retest_phase = 0.05 there, 0.1 now; seed = 4 there, 6 now)"),
+    ((), 5, "(seed = 4 there, 5 now)"),
+    (("step_height=1.4e-3",), 4, "(step_height = 0.0009 there, 0.0014 now)"),
+    (("max_events=4", "retest_phase=0.1"), 6,
+     "(max_events = 3 there, 4 now; trial.retest_phase = 0.05 there, 0.1 now; "
+     "seed = 4 there, 6 now)"),
 ])
 def test_another_config_or_seed_is_not_added_to_a_log_and_what_differs_is_named(
         straight, change, seed, says):
     out, _ = straight
     before = (out / "trials.jsonl").read_text()
     with pytest.raises(ConfigError, match="holds a campaign of another config or seed") as error:
-        climb_learn.run(climb_learn.ClimbLearnConfig(**{**SHORT, **change}),
+        climb_learn.run(_config(*change),
                         RunOptions(out_dir=out, seed=seed, progress=False))
     message = str(error.value)
     assert says in message and "\n" not in message
@@ -188,7 +196,7 @@ def test_the_best_climb_is_the_highest_reward_earliest_on_a_tie():
     ({"start_spread": 20e-3}, "start_spread"),
 ])
 def test_bad_settings_are_named(settings, field):
-    with pytest.raises(ConfigError, match=field):
+    with pytest.raises(ValueError, match=field):
         climb_learn.ClimbLearnConfig(**settings)
 
 
@@ -202,7 +210,7 @@ def test_a_log_line_that_is_json_but_not_a_record_is_named(straight, tmp_path, l
     with pytest.raises(ValueError, match=r"trials.jsonl: line 2 holds .*expected a JSON object"):
         read_log(out / "trials.jsonl")
     with pytest.raises(ConfigError, match="line 2"):
-        climb_learn.run(climb_learn.ClimbLearnConfig(**SHORT),
+        climb_learn.run(_config(),
                         RunOptions(out_dir=out, seed=4, progress=False))
 
 

@@ -13,11 +13,15 @@ import pytest
 from locomotor.experiments import climb_test
 from locomotor.experiments.config import ConfigError
 from locomotor.experiments.registry import RunOptions
+from locomotor.learn.climb_trial import TrialParams
 from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase
 from locomotor.learn.memory import ClimbExample, load_memory, train_memory
 
 LOW = ClimbExample(0.9e-3, tuple(np.linspace(-0.3, 0.5, 10)))
 HIGH = ClimbExample(1.4e-3, tuple(np.linspace(0.4, -0.2, 10)))
+
+SHORT_ATTEMPTS = TrialParams(attempt_cycles=2.0)
+"""Attempts of 2 step cycles: a trial of seconds."""
 
 
 def _flat(values):
@@ -89,7 +93,7 @@ def test_climb_test_runs_the_baseline_and_a_memory_and_shows_progress(memory, tm
     for name, value in (("baseline", "none"), ("with_memory", str(folder))):
         out = tmp_path / name
         metrics = climb_test.run(climb_test.ClimbTestConfig(memory=value, trials=2,
-                                                            attempt_cycles=2.0),
+                                                            trial=SHORT_ATTEMPTS),
                                  RunOptions(out_dir=out, seed=1, progress=value == "none"))
         if value == "none":
             _counts_trials(progress, 2)
@@ -114,7 +118,7 @@ def test_climb_stairs_runs_with_a_memory_and_needs_one(memory, tmp_path, progres
 
     folder = memory.save(tmp_path / "memory")
     metrics = climb_stairs.run(
-        climb_stairs.ClimbStairsConfig(memory=str(folder), trials=1, attempt_cycles=2.0),
+        climb_stairs.ClimbStairsConfig(memory=str(folder), trials=1, trial=SHORT_ATTEMPTS),
         RunOptions(out_dir=tmp_path / "stairs", seed=0, progress=True))
     _counts_trials(progress, 1)
     assert metrics["trials"] == 1 and len(metrics["stairs_climbed_per_trial"]) == 1
@@ -126,7 +130,7 @@ def test_climb_stairs_runs_with_a_memory_and_needs_one(memory, tmp_path, progres
         climb_stairs.run(climb_stairs.ClimbStairsConfig(),
                          RunOptions(out_dir=tmp_path / "none", progress=False))
     assert not (tmp_path / "none").exists()  # refused before anything was written
-    with pytest.raises(ConfigError, match="heights"):
+    with pytest.raises(ValueError, match="heights"):
         climb_stairs.ClimbStairsConfig(heights=(1e-3, -1e-3))
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from locomotor.experiments.hexapod_cpg import HexapodCpgStepConfig, prepare
-from locomotor.learn.climb_trial import ClimbTrial, TrialConfig
+from locomotor.learn.climb_trial import ClimbTrial, TrialConfig, TrialParams
 from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase, ClimbSensor, StepEdge
 
 HEIGHT, EDGE = 0.9e-3, 11e-3
@@ -21,7 +21,8 @@ def trial():
                                             step_distance=EDGE))
     loop = prepared.loop
     sensor = ClimbSensor(loop.model, loop.index, loop.units, StepEdge(EDGE, HEIGHT, 8e-4, 1e-4))
-    config = TrialConfig(period_s=prepared.resolved.walker.period_s, attempt_cycles=2.0, max_events=4)
+    config = TrialConfig(period_s=prepared.resolved.walker.period_s,
+                         params=TrialParams(attempt_cycles=2.0), max_events=4)
     return ClimbTrial(loop, sensor, config)
 
 
@@ -56,8 +57,10 @@ def test_a_walker_kept_from_the_step_times_out_in_the_approach(trial):
 
 
 def test_bad_trial_settings_are_named():
-    with pytest.raises(ValueError, match="attempt_cycles"):
-        TrialConfig(period_s=0.1, attempt_cycles=0.0)
+    with pytest.raises(ValueError, match="attempt_cycles = 0.0: expected a finite number > 0"):
+        TrialParams(attempt_cycles=0.0)
+    with pytest.raises(ValueError, match="period_s = 0: expected a finite number > 0 s"):
+        TrialConfig(period_s=0)
     with pytest.raises(ValueError, match="max_events"):
         TrialConfig(period_s=0.1, max_events=0)
 
@@ -117,8 +120,8 @@ def test_an_identical_replay_would_accept_it(exact):
     # The control: the original attempt does succeed, and a replay from the exact snapshot
     # (the old re-test) cannot reject it.
     loop, sensor, config = exact
-    identical = replace(config, retest=True, retest_offset_m=0.0, retest_phase_cycles=0.0,
-                        retest_joint_noise_rad=0.0)
+    identical = replace(config, retest=True, params=replace(
+        config.params, retest_offset=0.0, retest_phase=0.0, retest_joint_noise=0.0))
     result = ClimbTrial(loop, sensor, identical).run(np.random.default_rng(0), _walking_values)
     assert result.events[0].success and not result.events[0].rejected_by_retest
     assert result.accepted[ClimbPhase.FRONT_LEGS] == result.events[0].values
@@ -132,12 +135,12 @@ def test_a_retest_starts_from_a_perturbed_copy_of_the_phase_start(trial):
     for _ in range(50):
         trial.control_step()
     qpos, cpg = loop.data.qpos.copy(), walker.state.copy()
-    start = draw_retest_start(trial.config, np.random.default_rng(7))
-    again = draw_retest_start(trial.config, np.random.default_rng(7))
+    start = draw_retest_start(trial.config.params, np.random.default_rng(7))
+    again = draw_retest_start(trial.config.params, np.random.default_rng(7))
     assert start.offset_m == again.offset_m and start.phase_cycles == again.phase_cycles
     np.testing.assert_array_equal(start.joint_noise, again.joint_noise)  # seeded: repeatable
-    assert 0 < abs(start.offset_m) <= trial.config.retest_offset_m
-    assert 0 < abs(start.phase_cycles) <= trial.config.retest_phase_cycles
+    assert 0 < abs(start.offset_m) <= trial.config.params.retest_offset
+    assert 0 < abs(start.phase_cycles) <= trial.config.params.retest_phase
     perturb_start(loop, walker, start)
     index = loop.index
     assert loop.data.qpos[index.root_qpos] - qpos[index.root_qpos] == pytest.approx(
@@ -198,7 +201,7 @@ def test_a_climb_that_holds_counts(trial):
     result = ClimbTrial(loop, sensor, config).run(np.random.default_rng(2))
     assert result.climbed and [e.success for e in result.events] == [True, True, True]
     # The hold lasted its two cycles past phase 3's event (at least).
-    assert result.sim_seconds >= trial.config.hold_cycles * trial.config.period_s
+    assert result.sim_seconds >= trial.config.params.hold_cycles * trial.config.period_s
 
 
 def test_tilt_is_the_angle_from_upright(trial):
@@ -213,11 +216,11 @@ def test_tilt_is_the_angle_from_upright(trial):
 
 
 def test_bad_retest_and_hold_settings_are_named():
-    for name, value in (("retest_offset_m", -1e-4), ("retest_phase_cycles", float("nan")),
-                        ("retest_joint_noise_rad", -0.1), ("hold_cycles", 0.0),
-                        ("max_tilt_deg", 0.0)):
-        with pytest.raises(ValueError, match=name):
-            TrialConfig(period_s=0.1, **{name: value})
+    for name, value in (("retest_offset", -1e-4), ("retest_phase", float("nan")),
+                        ("retest_joint_noise", -0.1), ("hold_cycles", 0.0),
+                        ("max_tilt", 0.0)):
+        with pytest.raises(ValueError, match=f"^{name} = "):
+            TrialParams(**{name: value})
 
 
 def test_a_body_flying_off_ends_the_trial_as_unstable(trial):

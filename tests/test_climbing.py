@@ -64,3 +64,7 @@ def test_the_three_phases_adapt_the_papers_ten_parameters():
 def test_a_bad_step_is_named():
     with pytest.raises(ValueError, match="height"):
         StepEdge(0.0, -1e-3, 1e-3, 1e-3)
+    with pytest.raises(ValueError, match=r"^x = nan: expected a finite number m$"):
+        StepEdge(float("nan"), 1e-3, 1e-3, 1e-3)
+    with pytest.raises(ValueError, match=r"^com_margin = 0.0: expected a finite number > 0 m$"):
+        StepEdge(0.0, 1e-3, 1e-3, 0.0)

@@ -23,82 +23,69 @@ from __future__ import annotations
 
 import itertools
 import json
-import math
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from locomotor.experiments.checks import at_least, count_fields, positive_fields
-from locomotor.experiments.config import ConfigError, json_clean, to_jsonable
+from locomotor.analysis.climb_metrics import (
+    ClimbLearnMetrics,
+    MemoryMetrics,
+    campaign_metrics,
+    named_values,
+)
+from locomotor.analysis.climb_plots import plot_best_profiles, plot_reward_distribution
+from locomotor.experiments.config import ConfigError, to_jsonable
 from locomotor.experiments.hexapod_cpg import HexapodCpgStepConfig, prepare
-from locomotor.experiments.output import ProgressBar, stage, start_run
+from locomotor.experiments.output import ProgressBar, run_ending, stage, start_run
 from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.shape import write_metrics
 from locomotor.learn.campaign import LogContents, OnStep, read_log_contents, run_campaign
-from locomotor.learn.climb_trial import ClimbTrial, TrialConfig
-from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase, ClimbSensor, StepEdge
+from locomotor.learn.climb_trial import ClimbTrial, TrialConfig, TrialParams
+from locomotor.learn.climbing import (
+    CLIMB_PARAMETERS,
+    PARAMETER_NAMES,
+    ClimbPhase,
+    ClimbSensor,
+    StepEdge,
+)
 from locomotor.learn.memory import ClimbExample, ClimbMemory, load_memory, train_memory
+from locomotor.parameters import check_fields, param
 from locomotor.sim.loop import interrupted
 
 
 @dataclass(frozen=True)
 class ClimbApproach:
-    """Where the walker starts and how long each attempt lasts, for every climbing experiment.
+    """Where the walker starts and how each attempt runs, for every climbing experiment.
 
     Attributes:
-        step_distance: Nominal distance of the (first) step's edge ahead of the start, m.
-        start_spread: Start positions vary uniformly within this of the nominal one, m.
-        approach_distance: Front feet this near an edge end its approach, m.
-        com_margin: The centre of mass this far past an edge ends its phase 2, m.
-        attempt_cycles: Step cycles each attempt has to reach its phase's event.
-        transition_cycles: Step cycles a parameter move takes.
-        retest_offset: A success's re-test starts shifted along the walking direction by a
-            uniform draw within this, m.
-        retest_phase: ... and with the CPG's phase shifted by a uniform draw within this,
-            cycles.
-        retest_joint_noise: ... and Gaussian noise of this std on every joint angle, rad.
-        hold_cycles: After phase 3's event the walker must stay on the step, upright, for
-            this many step cycles for the climb to count.
-        max_tilt: Largest tilt from upright in that hold, deg.
+        step_distance: Nominal distance of the (first) step's edge ahead of the start.
+        start_spread: Start positions vary uniformly within this of the nominal one (less
+            than ``step_distance - approach_distance``).
+        approach_distance: Front feet this near an edge end its approach.
+        com_margin: The centre of mass this far past an edge ends its phase 2.
+        trial: How each attempt runs, how a success is re-tested and how a climb is held
+            (:class:`~locomotor.learn.climb_trial.TrialParams`).
     """
 
-    step_distance: float = 11e-3
-    start_spread: float = 1.6e-3
-    approach_distance: float = 0.8e-3
-    com_margin: float = 1e-4
-    attempt_cycles: float = 8.0
-    transition_cycles: float = 0.5
-    retest_offset: float = 1e-4
-    retest_phase: float = 0.05
-    retest_joint_noise: float = 0.01
-    hold_cycles: float = 2.0
-    max_tilt: float = 45.0
+    step_distance: float = param(11e-3, unit="m", low=0.0, low_open=True)
+    start_spread: float = param(1.6e-3, unit="m", low=0.0)
+    approach_distance: float = param(0.8e-3, unit="m", low=0.0, low_open=True)
+    com_margin: float = param(1e-4, unit="m", low=0.0, low_open=True)
+    trial: TrialParams = field(default_factory=TrialParams)
 
     def __post_init__(self) -> None:
-        positive_fields(self, ("step_distance", "approach_distance", "com_margin",
-                               "attempt_cycles", "transition_cycles", "hold_cycles",
-                               "max_tilt"))
-        for name in ("retest_offset", "retest_phase", "retest_joint_noise"):
-            at_least(name, getattr(self, name), 0.0)
-        if not (math.isfinite(self.start_spread) and 0 <= self.start_spread
-                < self.step_distance - self.approach_distance):
-            raise ConfigError(
-                f"start_spread = {self.start_spread!r}: expected >= 0 and less than "
-                f"step_distance - approach_distance = "
-                f"{self.step_distance - self.approach_distance!r} m"
-            )
+        check_fields(self)
+        room = self.step_distance - self.approach_distance
+        if not self.start_spread < room:
+            raise ConfigError(f"start_spread = {self.start_spread!r}: expected less than "
+                              f"step_distance - approach_distance = {room!r} m")
 
     def trial_config(self, period_s: float, max_events: int, retest: bool) -> TrialConfig:
         """The trial settings of this config for a walker of ``period_s``."""
-        return TrialConfig(period_s=period_s, attempt_cycles=self.attempt_cycles,
-                           transition_cycles=self.transition_cycles, max_events=max_events,
-                           retest=retest, retest_offset_m=self.retest_offset,
-                           retest_phase_cycles=self.retest_phase,
-                           retest_joint_noise_rad=self.retest_joint_noise,
-                           hold_cycles=self.hold_cycles, max_tilt_deg=self.max_tilt)
+        return TrialConfig(period_s=period_s, params=self.trial, max_events=max_events,
+                           retest=retest)
 
 
 @dataclass(frozen=True)
@@ -106,14 +93,10 @@ class ClimbSetup(ClimbApproach):
     """One step to climb (the starts and attempts: :class:`ClimbApproach`).
 
     Attributes:
-        step_height: Step height, m (the paper's 0.9 mm; 1.4 mm is its second height).
+        step_height: Step height (the paper's 0.9 mm; 1.4 mm is its second height).
     """
 
-    step_height: float = 0.9e-3
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        positive_fields(self, ("step_height",))
+    step_height: float = param(0.9e-3, unit="m", low=0.0, low_open=True)
 
 
 @dataclass(frozen=True)
@@ -128,14 +111,13 @@ class ClimbLearnConfig(ClimbSetup):
         memory_epochs: Training epochs of the memory.
     """
 
-    trials: int = 20
-    max_events: int = 15
+    trials: int = param(20, low=1, integer=True)
+    max_events: int = param(15, low=1, integer=True)
     extend_memory: str = ""
-    memory_epochs: int = 400
+    memory_epochs: int = param(400, low=1, integer=True)
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        count_fields(self, ("trials", "max_events", "memory_epochs"))
         if self.extend_memory:
             try:
                 load_memory(self.extend_memory)
@@ -207,13 +189,25 @@ def _read_saved_run(path: Path) -> dict[str, Any]:
     return saved
 
 
+def _leaves(config: dict[str, Any], path: str = "") -> dict[str, Any]:
+    """A config's JSON object flattened to its leaves by dotted key."""
+    leaves: dict[str, Any] = {}
+    for key, value in config.items():
+        dotted = f"{path}.{key}" if path else key
+        if isinstance(value, dict):
+            leaves.update(_leaves(value, dotted))
+        else:
+            leaves[dotted] = value
+    return leaves
+
+
 def config_differences(before: dict[str, Any], now: dict[str, Any]) -> list[str]:
     """What differs between a saved ``{"config", "seed"}`` and the run's, one entry each.
 
-    An entry reads ``key = OLD there, NEW now``, for every config key but ``trials`` (a
-    campaign may be extended) and for the seed.
+    An entry reads ``key = OLD there, NEW now``, for every config leaf by its dotted key
+    (``trial.retest_phase``) but ``trials`` (a campaign may be extended) and for the seed.
     """
-    old, new = dict(before["config"]), dict(now["config"])
+    old, new = _leaves(before["config"]), _leaves(now["config"])
     old.pop("trials", None)
     new.pop("trials", None)
     differences = [f"{key} = {_json_value(old.get(key, MISSING))} there, "
@@ -280,81 +274,6 @@ def say_resume(log: Path, contents: LogContents, n_trials: int) -> None:
               f"in {log})", file=sys.stderr)
 
 
-def campaign_metrics(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: int | None,
-                     ran: int, wall_s: float) -> dict[str, Any]:
-    """The campaign's figures."""
-    events = [e for t in trials for e in t["events"]]
-    per_phase = {str(int(p)): {"attempts": sum(e["phase"] == p for e in events),
-                               "successes": sum(e["phase"] == p and e["success"]
-                                                for e in events),
-                               "rejected_by_retest": sum(e["phase"] == p and
-                                                         e.get("rejected_by_retest", False)
-                                                         for e in events)}
-                 for p in (ClimbPhase.FRONT_LEGS, ClimbPhase.BODY, ClimbPhase.HIND_LEGS)}
-    best_record = trials[best] if best is not None else None
-    return json_clean({
-        "step_height_m": config.step_height,
-        "trials": len(trials),
-        "climbs": sum(t["climbed"] for t in trials),
-        "trials_run_this_call": ran,
-        "wall_seconds_this_call": wall_s,
-        "sim_seconds_total": sum(t["sim_seconds"] for t in trials),
-        "events_total": len(events),
-        "phase_outcomes": per_phase,
-        "furthest_phase_per_trial": [t["reached_phase"] for t in trials],
-        "cumulative_reward_per_trial": [t["cumulative_reward"] for t in trials],
-        "best_trial": best,
-        "best_cumulative_reward": None if best_record is None else best_record["cumulative_reward"],
-        "best_parameters": None if best_record is None else {
-            p.name: best_record["accepted"][str(int(phase))][i]
-            for phase, params in CLIMB_PARAMETERS.items() for i, p in enumerate(params)},
-        "unstable_trials": sum(t["unstable"] is not None for t in trials),
-    })
-
-
-def write_plots(config: ClimbLearnConfig, trials: list[dict[str, Any]], best: int | None,
-                out_dir: Path, memory: ClimbMemory | None = None) -> list[str]:
-    """Reward distribution per trial (fig. 9b); the best climb's moves vs the memory's (fig. 10)."""
-    import matplotlib.pyplot as plt
-
-    figure, ax = plt.subplots(figsize=(8, 4))
-    for t in trials:
-        rewards = [e["reward"] for e in t["events"]] or [0.0]
-        ax.errorbar(t["trial"], np.mean(rewards), yerr=[[np.mean(rewards) - min(rewards)],
-                                                         [max(rewards) - np.mean(rewards)]],
-                    fmt="o", color="tab:blue", capsize=3)
-        if t["climbed"]:
-            ax.plot(t["trial"], t["cumulative_reward"], "*", color="tab:red", ms=12)
-    ax.set_xlabel("trial")
-    ax.set_ylabel("event reward (mean, range); * cumulative reward of a climb")
-    ax.set_title(f"climb-learn-v1, step {config.step_height * 1e3:.2g} mm")
-    figure.tight_layout()
-    figure.savefig(out_dir / "reward_distribution.png", dpi=90)
-    plt.close(figure)
-    names = ["reward_distribution.png"]
-    if best is None:
-        return names
-    figure, axes = plt.subplots(1, 3, figsize=(12, 3.5))
-    s = np.linspace(0.0, 1.0, 100)
-    moves = memory.moves(config.step_height) if memory is not None else None
-    column = 0
-    for ax, (phase, params) in zip(axes, CLIMB_PARAMETERS.items(), strict=True):
-        for i, p in enumerate(params):
-            value = trials[best]["accepted"][str(int(phase))][i]
-            line, = ax.plot(s, value * 0.5 * (1 - np.cos(np.pi * s)), label=p.name)
-            if moves is not None:
-                ax.plot(s, moves[:, column], ":", color=line.get_color())
-            column += 1
-        ax.set_title(f"phase {int(phase)}")
-        ax.set_xlabel("share of the move (RFG: solid; memory: dotted)")
-        ax.legend(fontsize=7)
-    axes[0].set_ylabel("parameter value (rad)")
-    figure.tight_layout()
-    figure.savefig(out_dir / "best_profiles.png", dpi=90)
-    plt.close(figure)
-    return [*names, "best_profiles.png"]
-
-
 def memory_examples(config: ClimbLearnConfig, trials: list[dict[str, Any]],
                     best: int | None) -> list[ClimbExample]:
     """The climbs a memory learns: the best one and the extended memory's, by height."""
@@ -398,7 +317,7 @@ class ClimbLearnResult:
     trials: list[dict[str, Any]]
     best: int | None
     memory: ClimbMemory | None
-    metrics: dict[str, Any]
+    metrics: ClimbLearnMetrics
     log: Path | None = None
 
 
@@ -424,30 +343,29 @@ def evaluate(config: ClimbLearnConfig, seed: int = 0, bar: ProgressBar | None = 
     summary = run_campaign(trial, config.trials, seed, log, config.start_spread,
                            on_trial=lambda: bar.update(1), on_step=trial_heartbeat(bar))
     wall = time.perf_counter() - started
-    metrics = campaign_metrics(config, summary.trials, summary.best, summary.ran, wall)
     # A campaign stopped by Ctrl-C keeps its trials (its log resumes them) but learns
     # nothing yet: the best climb of the whole campaign is not known.
     memory = None if interrupted() else learn_memory(config, summary.trials, summary.best,
                                                      seed)
-    metrics["memory"] = None
-    if memory is not None:
-        metrics["memory"] = json_clean({
-            "folder": "memory",
-            "heights_m": [e.height for e in memory.examples],
-            "mse_first_epoch": float(memory.mse[0]),
-            "mse_last_epoch": float(memory.mse[-1]),
-            "values_at_this_height": {
-                p.name: float(v) for params, values in
-                zip(CLIMB_PARAMETERS.values(), memory.values(config.step_height).values(),
-                    strict=True) for p, v in zip(params, values, strict=True)},
-        })
+    metrics = ClimbLearnMetrics(
+        **campaign_metrics(summary.trials, summary.best, PARAMETER_NAMES,
+                           step_height_m=config.step_height, trials_run_this_call=summary.ran,
+                           wall_seconds_this_call=wall),
+        memory=None if memory is None else memory_metrics(memory, config.step_height),
+        interrupted=interrupted())
     return ClimbLearnResult(config, seed, summary.trials, summary.best, memory, metrics, log)
+
+
+def memory_metrics(memory: ClimbMemory, step_height: float) -> MemoryMetrics:
+    """What the memory learned: its climbs' heights, its errors, its values for the step."""
+    return MemoryMetrics(
+        folder="memory", heights_m=[e.height for e in memory.examples],
+        mse_first_epoch=float(memory.mse[0]), mse_last_epoch=float(memory.mse[-1]),
+        values_at_this_height=named_values(PARAMETER_NAMES, memory.values(step_height)))
 
 
 def report(result: ClimbLearnResult, out_dir: Path | str) -> dict[str, Any]:
     """Write the campaign's log (unless it was logged as it ran), memory, plots and metrics."""
-    from locomotor.experiments.output import finish_run
-
     folder = start_run(out_dir, result.config, result.seed)
     log = folder / "trials.jsonl"
     if result.log is None or result.log.resolve() != log.resolve():
@@ -455,8 +373,19 @@ def report(result: ClimbLearnResult, out_dir: Path | str) -> dict[str, Any]:
     if result.memory is not None:
         result.memory.save(folder / "memory")
     with stage("writing the plots"):
-        write_plots(result.config, result.trials, result.best, folder, result.memory)
-    return finish_run(folder, dict(result.metrics), None, [])
+        write_plots(result, folder)
+    return write_metrics(folder, result.metrics.ended(**run_ending([])))
+
+
+def write_plots(result: ClimbLearnResult, folder: Path) -> None:
+    """Reward distribution per trial (fig. 9b); the best climb's moves vs the memory's (fig. 10)."""
+    config, best, memory = result.config, result.best, result.memory
+    plot_reward_distribution(result.trials, config.step_height,
+                             folder / "reward_distribution.png")
+    if best is not None:
+        moves = memory.moves(config.step_height) if memory is not None else None
+        plot_best_profiles(result.trials[best]["accepted"], PARAMETER_NAMES, moves,
+                           folder / "best_profiles.png")
 
 
 def run(config: ClimbLearnConfig, options: RunOptions) -> dict[str, Any]:

@@ -16,7 +16,6 @@ of the first trial) and ``joint_traces.png``.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,18 +23,25 @@ from typing import Any
 
 import numpy as np
 
+from locomotor.analysis.climb_metrics import ClimbStairsMetrics, stairs_counts
+from locomotor.analysis.climb_plots import (
+    plot_climb_joint_traces,
+    plot_trajectories,
+    step_outline,
+)
+from locomotor.analysis.climb_trace import ClimbTrace, trace_recorder, trial_trace
 from locomotor.bodies.hexapod import preset
-from locomotor.experiments.checks import count_fields, positive_fields
 from locomotor.experiments.climb_learn import ClimbApproach, trial_heartbeat
-from locomotor.experiments.climb_plots import plot_joint_traces, plot_trajectories, trace_recorder
-from locomotor.experiments.config import ConfigError, json_clean
+from locomotor.experiments.config import ConfigError
 from locomotor.experiments.hexapod_cpg import HexapodCpgConfig, build_walker
-from locomotor.experiments.output import ProgressBar, stage, start_run
+from locomotor.experiments.output import ProgressBar, run_ending, stage, start_run
 from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.shape import write_metrics
 from locomotor.learn.climb_trial import ClimbTrial
 from locomotor.learn.climbing import ClimbSensor, StepEdge
 from locomotor.learn.memory import load_memory
-from locomotor.sim.loop import hexapod_loop, keep_interrupted
+from locomotor.parameters import param
+from locomotor.sim.loop import hexapod_loop, interrupted, keep_interrupted
 from locomotor.sim.model import build_hexapod_model
 from locomotor.worlds.terrain import StairsWorld
 
@@ -46,23 +52,22 @@ class ClimbStairsConfig(ClimbApproach):
 
     Attributes:
         memory: Folder of a learned memory, or ``"builtin:0.9mm"`` (required).
-        heights: Riser heights, first to last, m (the paper's 1.3, 1.1, 0.9 mm).
-        tread: Distance from one edge to the next, m.
+        heights: Riser heights, first to last (the paper's 1.3, 1.1, 0.9 mm).
+        tread: Distance from one edge to the next.
         trials: Randomised trials.
     """
 
     memory: str = ""
-    heights: tuple[float, ...] = (1.3e-3, 1.1e-3, 0.9e-3)
-    tread: float = 12e-3
-    trials: int = 20
+    heights: tuple[float, ...] = param((1.3e-3, 1.1e-3, 0.9e-3), unit="m", low=0.0,
+                                       low_open=True)
+    tread: float = param(12e-3, unit="m", low=0.0, low_open=True)
+    trials: int = param(20, low=1, integer=True)
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        positive_fields(self, ("tread",))
-        count_fields(self, ("trials",))
-        if not self.heights or not all(isinstance(h, int | float) and math.isfinite(h) and h > 0
-                                       for h in self.heights):
-            raise ConfigError(f"heights = {self.heights!r}: expected riser heights > 0 m")
+        if not isinstance(self.heights, tuple) or not self.heights:
+            raise ConfigError(f"heights = {self.heights!r}: expected one or more riser "
+                              f"heights > 0 m")
         if not self.memory:
             return  # checked by run(): the default config has no memory yet
         try:
@@ -81,15 +86,15 @@ class ClimbStairsResult:
         config: The config.
         seed: The seed the trials' starts were drawn from.
         stairs_climbed: Stairs climbed in each trial, in order.
-        traces: Each trial's COM and joint trace (:func:`trace_recorder` rows).
+        traces: Each trial's centre of mass, feet and joints.
         metrics: Flights and stairs climbed.
     """
 
     config: ClimbStairsConfig
     seed: int
     stairs_climbed: list[int]
-    traces: list[np.ndarray]
-    metrics: dict[str, Any]
+    traces: list[ClimbTrace]
+    metrics: ClimbStairsMetrics
 
 
 def evaluate(config: ClimbStairsConfig, seed: int = 0, bar: ProgressBar | None = None
@@ -147,46 +152,32 @@ def evaluate(config: ClimbStairsConfig, seed: int = 0, bar: ProgressBar | None =
             break
         stopped.append(result.reached)
         stairs_climbed.append(climbed)
-        traces.append(np.array(rows))
+        traces.append(trial_trace(trial, rows))
         bar.update(1)
     wall = time.perf_counter() - started
-    n = len(config.heights)
-    metrics = json_clean({
-        "memory": config.memory,
-        "heights_m": list(config.heights),
-        "trials": config.trials,
-        "flights_climbed": sum(c == n for c in stairs_climbed),
-        "stairs_climbed_per_trial": stairs_climbed,
-        "last_phase_per_trial": stopped,
-        "climbed_per_stair": [sum(c > k for c in stairs_climbed) for k in range(n)],
-        "wall_seconds": wall,
-    })
+    metrics = ClimbStairsMetrics(
+        memory=config.memory, heights_m=list(config.heights), trials=config.trials,
+        **stairs_counts(stairs_climbed, len(config.heights)), last_phase_per_trial=stopped,
+        wall_seconds=wall, interrupted=interrupted())
     return ClimbStairsResult(config, seed, stairs_climbed, traces, metrics)
 
 
 def report(result: ClimbStairsResult, out_dir: Path | str) -> dict[str, Any]:
     """Write the plots of the first trial up the whole flight (or trial 0) and the metrics."""
-    from locomotor.experiments.output import finish_run
-
     config, stairs_climbed, traces = result.config, result.stairs_climbed, result.traces
     folder = start_run(out_dir, config, result.seed)
+    metrics = result.metrics.ended(**run_ending([]))
     if not stairs_climbed:  # stopped by Ctrl-C in the first trial
-        return finish_run(folder, dict(result.metrics), None, [])
+        return write_metrics(folder, metrics)
     n = len(config.heights)
-    levels = np.cumsum(config.heights)
     shown = next((i for i, c in enumerate(stairs_climbed) if c == n), 0)
     edges = [config.step_distance + k * config.tread for k in range(n)]
-    xs, zs = [edges[0] - 3e-3], [0.0]
-    for edge, low, high in zip(edges, np.r_[0.0, levels[:-1]], levels, strict=True):
-        xs += [edge, edge]
-        zs += [float(low), float(high)]
-    xs.append(edges[-1] + config.tread)
-    zs.append(float(levels[-1]))
+    xs, zs = step_outline(edges, list(np.cumsum(config.heights)), config.tread)
     title = f"trial {shown}: {stairs_climbed[shown]} of {n} stairs"
     with stage("writing the plots"):
         plot_trajectories(traces[shown], xs, zs, title, folder / "trajectories.png")
-        plot_joint_traces(traces[shown], title, folder / "joint_traces.png")
-    return finish_run(folder, dict(result.metrics), None, [])
+        plot_climb_joint_traces(traces[shown], title, folder / "joint_traces.png")
+    return write_metrics(folder, metrics)
 
 
 def run(config: ClimbStairsConfig, options: RunOptions) -> dict[str, Any]:

@@ -27,16 +27,23 @@ from typing import Any
 
 import numpy as np
 
-from locomotor.experiments.checks import count_fields
+from locomotor.analysis.climb_metrics import ClimbTestMetrics, named_values
+from locomotor.analysis.climb_plots import (
+    plot_climb_joint_traces,
+    plot_trajectories,
+    step_outline,
+)
+from locomotor.analysis.climb_trace import ClimbTrace, trace_recorder, trial_trace
 from locomotor.experiments.climb_learn import ClimbSetup, build_trial, trial_heartbeat
-from locomotor.experiments.climb_plots import plot_joint_traces, plot_trajectories, trace_recorder
-from locomotor.experiments.config import ConfigError, json_clean
-from locomotor.experiments.output import ProgressBar, stage, start_run
+from locomotor.experiments.config import ConfigError
+from locomotor.experiments.output import ProgressBar, run_ending, stage, start_run
 from locomotor.experiments.registry import RunOptions
+from locomotor.experiments.shape import write_metrics
 from locomotor.learn.campaign import trial_record
-from locomotor.learn.climbing import CLIMB_PARAMETERS, ClimbPhase
+from locomotor.learn.climbing import PARAMETER_NAMES, ClimbPhase
 from locomotor.learn.memory import ClimbMemory, load_memory
-from locomotor.sim.loop import keep_interrupted
+from locomotor.parameters import param
+from locomotor.sim.loop import interrupted, keep_interrupted
 
 
 @dataclass(frozen=True)
@@ -50,11 +57,10 @@ class ClimbTestConfig(ClimbSetup):
     """
 
     memory: str = "none"
-    trials: int = 20
+    trials: int = param(20, low=1, integer=True)
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        count_fields(self, ("trials",))
         if self.memory != "none":
             try:
                 memory = load_memory(self.memory)
@@ -75,15 +81,15 @@ class ClimbTestResult:
         config: The config.
         seed: The seed the trials' starts were drawn from.
         records: One record per trial (``trials.jsonl``'s lines).
-        traces: Each trial's COM and joint trace (:func:`trace_recorder` rows).
+        traces: Each trial's centre of mass, feet and joints.
         metrics: The success rate and what the trials reached.
     """
 
     config: ClimbTestConfig
     seed: int
     records: list[dict[str, Any]]
-    traces: list[np.ndarray]
-    metrics: dict[str, Any]
+    traces: list[ClimbTrace]
+    metrics: ClimbTestMetrics
 
 
 def evaluate(config: ClimbTestConfig, seed: int = 0, bar: ProgressBar | None = None
@@ -121,43 +127,36 @@ def evaluate(config: ClimbTestConfig, seed: int = 0, bar: ProgressBar | None = N
                 raise
             break
         records.append(trial_record(index, offset, result))
-        traces.append(np.array(rows))
+        traces.append(trial_trace(trial, rows))
         bar.update(1)
     wall = time.perf_counter() - started
     climbs = sum(r["climbed"] for r in records)
-    metrics = json_clean({
-        "memory": config.memory,
-        "step_height_m": config.step_height,
-        "trials": config.trials,
-        "climbs": climbs,
-        "success_rate": climbs / len(records) if records else None,
-        "furthest_phase_per_trial": [r["reached_phase"] for r in records],
-        "values_used": None if proposals is None else {
-            p.name: float(v) for phase, params in CLIMB_PARAMETERS.items()
-            for p, v in zip(params, proposals[phase], strict=True)},
-        "wall_seconds": wall,
-        "sim_seconds_total": sum(r["sim_seconds"] for r in records),
-    })
+    metrics = ClimbTestMetrics(
+        memory=config.memory, step_height_m=config.step_height, trials=config.trials,
+        climbs=climbs, success_rate=climbs / len(records) if records else None,
+        furthest_phase_per_trial=[r["reached_phase"] for r in records],
+        values_used=None if proposals is None else named_values(PARAMETER_NAMES, proposals),
+        wall_seconds=wall, sim_seconds_total=sum(r["sim_seconds"] for r in records),
+        interrupted=interrupted())
     return ClimbTestResult(config, seed, records, traces, metrics)
 
 
 def report(result: ClimbTestResult, out_dir: Path | str) -> dict[str, Any]:
     """Write the trials' log, the plots of the first climb (or trial 0) and the metrics."""
-    from locomotor.experiments.output import finish_run
-
     config, records, traces = result.config, result.records, result.traces
     folder = start_run(out_dir, config, result.seed)
     (folder / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    metrics = result.metrics.ended(**run_ending([]))
     if not records:  # stopped by Ctrl-C in the first trial
-        return finish_run(folder, dict(result.metrics), None, [])
+        return write_metrics(folder, metrics)
     shown = next((i for i, r in enumerate(records) if r["climbed"]), 0)
     edge, height = config.step_distance, config.step_height
     title = f"trial {shown}: {'climbed' if records[shown]['climbed'] else 'did not climb'}"
     with stage("writing the plots"):
-        plot_trajectories(traces[shown], [edge - 3e-3, edge, edge, edge + 5e-3],
-                          [0.0, 0.0, height, height], title, folder / "trajectories.png")
-        plot_joint_traces(traces[shown], title, folder / "joint_traces.png")
-    return finish_run(folder, dict(result.metrics), None, [])
+        xs, zs = step_outline([edge], [height], 5e-3)
+        plot_trajectories(traces[shown], xs, zs, title, folder / "trajectories.png")
+        plot_climb_joint_traces(traces[shown], title, folder / "joint_traces.png")
+    return write_metrics(folder, metrics)
 
 
 def run(config: ClimbTestConfig, options: RunOptions) -> dict[str, Any]:

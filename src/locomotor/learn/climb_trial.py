@@ -10,8 +10,8 @@ values drawn by the random function generator (or given by a memory), and the ph
 * a success is re-tested: the body and the CPG are put back where the phase started, but
   *perturbed* (the paper re-places the robot at its start to test "the robustness of this
   new set of parameters"): the body is shifted along the walking direction by up to
-  ``retest_offset_m``, the CPG's phase by up to ``retest_phase_cycles`` (both uniform), and
-  every joint angle gets Gaussian noise of std ``retest_joint_noise_rad``, all drawn from
+  ``retest_offset``, the CPG's phase by up to ``retest_phase`` (both uniform), and
+  every joint angle gets Gaussian noise of std ``retest_joint_noise``, all drawn from
   the trial's generator. The same parameter move is then repeated; only a repeated success
   counts (a failed re-test is a failed event, ``rejected_by_retest``), and the phase's
   reward is ``1 / (1 + E)``, ``E`` the energy index (the summed range of motion, rad, of
@@ -20,7 +20,7 @@ values drawn by the random function generator (or given by a memory), and the ph
 
 Phase 3's event (both hind feet on top) is not yet a climb: its parameters move back to
 the walking values and the walker goes on for ``hold_cycles`` step cycles. If the body
-tilts more than ``max_tilt_deg`` from upright at any time in that hold, or any foot is off
+tilts more than ``max_tilt`` from upright at any time in that hold, or any foot is off
 the step's top at its end (the fly fell back or slid off), the attempt fails. The energy
 index is that of the attempt up to the event.
 
@@ -42,64 +42,64 @@ import numpy as np
 from locomotor.control.cpg_walker import N_JOINTS, N_LEGS, CpgWalker
 from locomotor.learn.climbing import ALL_LEGS, CLIMB_PARAMETERS, ClimbPhase, ClimbSensor
 from locomotor.learn.rfg import RandomFunctionGenerator, apply_parameters, parameter_values
+from locomotor.parameters import check_fields, param
 from locomotor.sim.loop import ClosedLoop
 
-__all__ = ["ClimbEvent", "ClimbTrial", "RetestStart", "TrialConfig", "TrialResult",
-           "draw_retest_start", "perturb_start"]
+__all__ = ["ClimbEvent", "ClimbTrial", "RetestStart", "TrialConfig", "TrialParams",
+           "TrialResult", "draw_retest_start", "perturb_start"]
 
 Chooser = Callable[[ClimbPhase, RandomFunctionGenerator], np.ndarray]
 """Picks a phase's target values: the RFG's draw, or a memory's output."""
 
 
-def _real(value: object) -> bool:
-    return (isinstance(value, int | float) and not isinstance(value, bool)
-            and math.isfinite(value))
+@dataclass(frozen=True)
+class TrialParams:
+    """How each attempt of a trial runs, and how a success is re-tested and held.
+
+    Attributes:
+        attempt_cycles: Step cycles an attempt has to reach its phase's event.
+        transition_cycles: Step cycles a parameter move takes (the RFG's half cosine).
+        approach_s: Longest approach before a trial gives up.
+        retest_offset: A re-test's start is shifted along the walking direction by a
+            uniform draw within this.
+        retest_phase: A re-test's CPG phase is shifted by a uniform draw within this.
+        retest_joint_noise: Std of the Gaussian noise on a re-test's joint angles.
+        hold_cycles: After phase 3's event the walker must stay on the step, upright, for
+            this many step cycles for the climb to count.
+        max_tilt: Largest tilt from upright in that hold.
+    """
+
+    attempt_cycles: float = param(8.0, unit="cycles", low=0.0, low_open=True)
+    transition_cycles: float = param(0.5, unit="cycles", low=0.0, low_open=True)
+    approach_s: float = param(3.0, unit="s", low=0.0, low_open=True)
+    retest_offset: float = param(1e-4, unit="m", low=0.0)
+    retest_phase: float = param(0.05, unit="cycles", low=0.0)
+    retest_joint_noise: float = param(0.01, unit="rad", low=0.0)
+    hold_cycles: float = param(2.0, unit="cycles", low=0.0, low_open=True)
+    max_tilt: float = param(45.0, unit="deg", low=0.0, low_open=True)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
 
 
 @dataclass(frozen=True)
 class TrialConfig:
-    """How a trial runs.
+    """How a trial runs: the walker's cycle, the attempts' settings, the time-out.
 
     Attributes:
-        period_s: The walker's step cycle, s.
-        attempt_cycles: Step cycles an attempt has to reach its phase's event.
-        transition_cycles: Step cycles a parameter move takes (the RFG's half cosine).
-        approach_s: Longest approach before a trial gives up, s.
+        period_s: The walker's step cycle.
+        params: How each attempt runs, is re-tested and held.
         max_events: Events after which a trial times out (the paper's 15).
         retest: Re-test every success from a perturbed phase start before accepting it.
-        retest_offset_m: A re-test's start is shifted along the walking direction by a
-            uniform draw within this, m.
-        retest_phase_cycles: A re-test's CPG phase is shifted by a uniform draw within
-            this, cycles.
-        retest_joint_noise_rad: Std of the Gaussian noise on a re-test's joint angles, rad.
-        hold_cycles: Step cycles the walker must stay on the step after phase 3's event.
-        max_tilt_deg: Largest tilt from upright in that hold, deg.
     """
 
-    period_s: float
-    attempt_cycles: float = 4.0
-    transition_cycles: float = 0.5
-    approach_s: float = 3.0
-    max_events: int = 15
+    period_s: float = param(unit="s", low=0.0, low_open=True)
+    params: TrialParams = field(default_factory=TrialParams)
+    max_events: int = param(15, low=1, integer=True)
     retest: bool = True
-    retest_offset_m: float = 1e-4
-    retest_phase_cycles: float = 0.05
-    retest_joint_noise_rad: float = 0.01
-    hold_cycles: float = 2.0
-    max_tilt_deg: float = 45.0
 
     def __post_init__(self) -> None:
-        for name in ("period_s", "attempt_cycles", "transition_cycles", "approach_s",
-                     "hold_cycles", "max_tilt_deg"):
-            value = getattr(self, name)
-            if not (_real(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: expected a number > 0")
-        for name in ("retest_offset_m", "retest_phase_cycles", "retest_joint_noise_rad"):
-            value = getattr(self, name)
-            if not (_real(value) and value >= 0):
-                raise ValueError(f"{name} = {value!r}: expected a number >= 0")
-        if not (isinstance(self.max_events, int) and self.max_events >= 1):
-            raise ValueError(f"max_events = {self.max_events!r}: expected an integer >= 1")
+        check_fields(self)
 
 
 @dataclass(frozen=True)
@@ -186,15 +186,15 @@ class RetestStart:
     joint_noise: np.ndarray
 
 
-def draw_retest_start(config: TrialConfig, rng: np.random.Generator) -> RetestStart:
+def draw_retest_start(params: TrialParams, rng: np.random.Generator) -> RetestStart:
     """A re-test's perturbation: uniform offset and phase, Gaussian joint noise.
 
     All three are drawn every time (a zero magnitude draws zeros), so the RNG's stream, and
     with it the rest of the trial, does not depend on which perturbations are switched on.
     """
-    offset = float(rng.uniform(-config.retest_offset_m, config.retest_offset_m))
-    phase = float(rng.uniform(-config.retest_phase_cycles, config.retest_phase_cycles))
-    noise = rng.normal(0.0, 1.0, N_LEGS * N_JOINTS) * config.retest_joint_noise_rad
+    offset = float(rng.uniform(-params.retest_offset, params.retest_offset))
+    phase = float(rng.uniform(-params.retest_phase, params.retest_phase))
+    noise = rng.normal(0.0, 1.0, N_LEGS * N_JOINTS) * params.retest_joint_noise
     return RetestStart(offset, phase, noise)
 
 
@@ -271,11 +271,11 @@ class _TrialRun:
         self.trial, self.rng, self.on_step = trial, rng, on_step
         self.data = trial.loop.data
         self.walker = trial.walker
-        cfg = trial.config
+        cfg, params = trial.config, trial.config.params
         self.choose = choose or (lambda phase, rfg: rfg.draw(self.data.time, rfg.start))
-        self.window = cfg.attempt_cycles * cfg.period_s
-        self.transition = cfg.transition_cycles * cfg.period_s
-        self.hold = cfg.hold_cycles * cfg.period_s
+        self.window = params.attempt_cycles * cfg.period_s
+        self.transition = params.transition_cycles * cfg.period_s
+        self.hold = params.hold_cycles * cfg.period_s
         self.result = TrialResult()
         self.phase = ClimbPhase.APPROACH
         self.rfg: RandomFunctionGenerator | None = None
@@ -292,7 +292,7 @@ class _TrialRun:
     def run(self) -> TrialResult:
         trial, data, result = self.trial, self.data, self.result
         total = 0
-        approach_limit = data.time + trial.config.approach_s
+        approach_limit = data.time + trial.config.params.approach_s
         while True:
             unstable = trial.control_step()
             total += 1
@@ -386,7 +386,7 @@ class _TrialRun:
         """During the hold: False once the body tips over, at its end whether all feet are up."""
         sensor, data = self.trial.sensor, self.data
         assert self.hold_end is not None
-        if sensor.tilt_deg(data) > self.trial.config.max_tilt_deg:
+        if sensor.tilt_deg(data) > self.trial.config.params.max_tilt:
             return False
         if data.time < self.hold_end:
             return None
@@ -400,7 +400,7 @@ class _TrialRun:
         self.hold_end, self.settling = None, None
         if reached and trial.config.retest and not self.retesting:
             snapshot.restore(trial.loop.model, data, self.walker)
-            perturb_start(trial.loop, self.walker, draw_retest_start(trial.config, self.rng))
+            perturb_start(trial.loop, self.walker, draw_retest_start(trial.config.params, self.rng))
             self.retesting = True
             self._start_attempt(self.target)
             return False

@@ -27,9 +27,11 @@ import numpy as np
 
 from locomotor.bodies.mjcf import Units
 from locomotor.learn.rfg import MotorParameter
+from locomotor.parameters import check_fields, param
 from locomotor.sim.index import LeggedIndex
 
-__all__ = ["ALL_LEGS", "CLIMB_PARAMETERS", "ClimbPhase", "ClimbSensor", "StepEdge"]
+__all__ = ["ALL_LEGS", "CLIMB_PARAMETERS", "PARAMETER_NAMES", "ClimbPhase", "ClimbSensor",
+           "StepEdge"]
 
 FRONT, MIDDLE, HIND = ("L1", "R1"), ("L2", "R2"), ("L3", "R3")
 ALL_LEGS = (*FRONT, *MIDDLE, *HIND)
@@ -76,6 +78,10 @@ CLIMB_PARAMETERS: dict[ClimbPhase, tuple[MotorParameter, ...]] = {
     ),
 }
 
+PARAMETER_NAMES: dict[int, tuple[str, ...]] = {
+    int(phase): tuple(p.name for p in params) for phase, params in CLIMB_PARAMETERS.items()}
+"""The climbing parameters' names per phase number, in the order of their values."""
+
 
 @dataclass(frozen=True)
 class StepEdge:
@@ -88,18 +94,13 @@ class StepEdge:
         com_margin: The centre of mass this far past the edge ends phase 2, m.
     """
 
-    x: float
-    height: float
-    approach_distance: float
-    com_margin: float
+    x: float = param(unit="m")
+    height: float = param(unit="m", low=0.0, low_open=True)
+    approach_distance: float = param(unit="m", low=0.0, low_open=True)
+    com_margin: float = param(unit="m", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
-        for name in ("height", "approach_distance", "com_margin"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: expected a length > 0 m")
-        if not math.isfinite(self.x):
-            raise ValueError(f"x = {self.x!r}: expected a finite position, m")
+        check_fields(self)
 
 
 class ClimbSensor:
