@@ -66,8 +66,10 @@ def hook(event, args):
 
 sys.addaudithook(hook)
 result = module.evaluate(config, 0)
-print(json.dumps({"writes": writes, "files": os.listdir("."),
-                  "metrics": sorted(getattr(result.metrics, "as_dict", lambda: result.metrics)())}))
+typed = experiment.metrics is not None and isinstance(result.metrics, experiment.metrics)
+plain = result.metrics.as_dict() if typed else result.metrics
+print(json.dumps({"writes": writes, "files": os.listdir("."), "metrics": sorted(plain),
+                  "typed": typed}))
 """
 
 
@@ -76,6 +78,11 @@ def test_every_registered_experiment_is_evaluate_then_report():
         module = module_of(experiment_id)
         assert callable(getattr(module, "evaluate", None)), experiment_id
         assert callable(getattr(module, "report", None)), experiment_id
+        experiment = get(experiment_id)
+        assert experiment.evaluate is module.evaluate, experiment_id
+        assert experiment.metrics is not None and issubclass(experiment.metrics, Metrics), \
+            f"{experiment_id} registers no metrics class"
+        assert experiment.metrics.keys(), experiment_id
 
 
 @pytest.mark.parametrize("experiment_id", sorted(specs()))
@@ -90,6 +97,8 @@ def test_evaluate_writes_no_file(experiment_id, tmp_path):
     assert report["writes"] == []
     assert report["files"] == []
     assert len(report["metrics"]) >= 5
+    # evaluate gives the experiment's declared metrics class, not an untyped dict
+    assert report["typed"], f"{experiment_id}: evaluate's metrics are not its metrics class"
 
 
 @pytest.mark.parametrize("experiment_id", ["hexapod-cpg-v1", "sns-walk-v1", "mb-readout-v1",

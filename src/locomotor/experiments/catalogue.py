@@ -114,6 +114,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.climb_learn:ClimbLearnConfig",
         run="locomotor.experiments.climb_learn:run",
         evaluate="locomotor.experiments.climb_learn:evaluate",
+        metrics="locomotor.analysis.climb_metrics:ClimbLearnMetrics",
         outputs=(*_RUN, "trials.jsonl", "reward_distribution.png", "best_profiles.png",
                  "memory/memory.json", "memory/readout.npz"),
         resumes_from="trials.jsonl",
@@ -125,6 +126,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.climb_test:ClimbTestConfig",
         run="locomotor.experiments.climb_test:run",
         evaluate="locomotor.experiments.climb_test:evaluate",
+        metrics="locomotor.analysis.climb_metrics:ClimbTestMetrics",
         outputs=_CLIMB,
     ),
     ExperimentSpec(
@@ -134,6 +136,7 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         config="locomotor.experiments.climb_stairs:ClimbStairsConfig",
         run="locomotor.experiments.climb_stairs:run",
         evaluate="locomotor.experiments.climb_stairs:evaluate",
+        metrics="locomotor.analysis.climb_metrics:ClimbStairsMetrics",
         outputs=_CLIMB,
     ),
 )
