@@ -191,16 +191,17 @@ def _plot_front(bound: BoundStudy, found: Individuals, front: np.ndarray, path: 
     ax = figure.add_subplot()
     feasible = found.feasible
     if len(study.objectives) == 1:
-        x, y = found.generation[feasible], found.objectives[feasible, 0]
+        x, y = found.generation[feasible] + 1, found.objectives[feasible, 0]
         ax.set_xlabel("generation")
         ax.set_ylabel(f"{study.objectives[0].metric} ({study.objectives[0].direction})")
-        ring = (found.generation[front], found.objectives[front, 0])
+        ring = (found.generation[front] + 1, found.objectives[front, 0])
     else:
         x, y = found.objectives[feasible, 0], found.objectives[feasible, 1]
         ax.set_xlabel(f"{study.objectives[0].metric} ({study.objectives[0].direction})")
         ax.set_ylabel(f"{study.objectives[1].metric} ({study.objectives[1].direction})")
         ring = (found.objectives[front, 0], found.objectives[front, 1])
-    points = ax.scatter(x, y, c=found.generation[feasible], cmap="viridis", s=14)
+    # Generations counted from 1, as on the convergence plot and the progress bar.
+    points = ax.scatter(x, y, c=found.generation[feasible] + 1, cmap="viridis", s=14)
     ax.scatter(*ring, facecolors="none", edgecolors="crimson", s=60, label="Pareto front")
     if feasible.any():
         figure.colorbar(points, ax=ax, label="generation")
@@ -212,6 +213,7 @@ def _plot_front(bound: BoundStudy, found: Individuals, front: np.ndarray, path: 
 def _plot_convergence(bound: BoundStudy, found: Individuals, volumes: np.ndarray,
                       path: Path) -> None:
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     figure = Figure(figsize=(6.0, 3.5))
     ax = figure.add_subplot()
@@ -227,6 +229,7 @@ def _plot_convergence(bound: BoundStudy, found: Individuals, volumes: np.ndarray
     else:
         ax.plot(generations, volumes, marker="o")
         ax.set_ylabel("hypervolume (normalised)")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("generation")
     ax.grid(alpha=0.3)
     figure.savefig(path, dpi=120, bbox_inches="tight")
