@@ -73,8 +73,11 @@ def measure(backend, n: int, duration: float, folder: Path) -> dict[str, float]:
         start = time.perf_counter()
         evaluation_s = store_s = 0.0
         failed = 0
+        memory: dict[str, list[float]] = {}
         for outcome in backend.run(tasks(n, duration, 1)):
             failed += outcome.status == "failed"
+            if outcome.max_rss_mb is not None:
+                memory.setdefault(outcome.worker, []).append(outcome.max_rss_mb)
             evaluation_s += outcome.wall_s
             before = time.perf_counter()
             g, i, s = outcome.key
@@ -89,7 +92,10 @@ def measure(backend, n: int, duration: float, folder: Path) -> dict[str, float]:
     return {"evals_per_s": n / wall, "wall_s": wall, "mean_evaluation_s": evaluation_s / n,
             "overhead_per_evaluation_s": overhead,
             "overhead_fraction": overhead / (evaluation_s / n),
-            "store_per_evaluation_s": store_s / n, "failed": failed}
+            "store_per_evaluation_s": store_s / n, "failed": failed,
+            # Each worker's peak memory after its first and its last timed evaluation.
+            "worker_peak_rss_mb": {worker: [round(v[0], 1), round(v[-1], 1)]
+                                   for worker, v in memory.items()}}
 
 
 def main() -> None:

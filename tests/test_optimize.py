@@ -142,6 +142,16 @@ def test_a_study_started_again_reads_its_store_and_runs_nothing_twice(tmp_path):
     assert first.evaluated == 4 * 8 * 2 and first.reused == 0
     assert again.evaluated == 0 and again.reused == 4 * 8 * 2
     assert again.objectives.tobytes() == first.objectives.tobytes()
+    # Each row holds its objectives beside all its metrics, and its worker's peak memory.
+    from locomotor.optimize.store import Store
+
+    bound = bind_study(load_study(tmp_path / "toy.toml"))
+    store = Store.open(tmp_path / "study", bound.study, create=False)
+    rows = list(store.evaluations())
+    store.close()
+    assert all(row.objectives == {"f1": row.metrics["f1"], "f2": row.metrics["f2"]}
+               for row in rows)
+    assert all(row.max_rss_mb is not None and row.max_rss_mb > 10 for row in rows)
 
 
 def test_a_study_killed_with_sigkill_resumes_to_the_uninterrupted_result(tmp_path):

@@ -151,7 +151,7 @@ def run_study(
                 workers = backend()
             outcomes = workers.run(tasks) if tasks else iter(())
             for outcome in outcomes:
-                evaluation = _evaluation(outcome, asked)
+                evaluation = _evaluation(outcome, asked, study)
                 store.add(evaluation)
                 found[evaluation.key] = evaluation
                 evaluated += 1
@@ -212,13 +212,15 @@ def _stored_or_tasks(bound: BoundStudy, store: Store, generation: int, asked: np
     return found, tasks
 
 
-def _evaluation(outcome: Outcome, asked: np.ndarray) -> Evaluation:
+def _evaluation(outcome: Outcome, asked: np.ndarray, study: Study) -> Evaluation:
     generation, individual, seed = outcome.key
     # Stored as the JSON it is read back as, so a resumed study sees the same numbers.
     metrics = None if outcome.metrics is None else json.loads(json.dumps(outcome.metrics))
+    objectives = {o.metric: metric_value(metrics, o.metric) for o in study.objectives}
     return Evaluation(generation, individual, seed,
                       tuple(float(v) for v in asked[individual]), outcome.status,
-                      outcome.reason, metrics, outcome.wall_s, outcome.worker)
+                      outcome.reason, metrics, outcome.wall_s, outcome.worker, objectives,
+                      outcome.max_rss_mb)
 
 
 def _generation_scores(bound: BoundStudy, found: dict[tuple[int, int, int], Evaluation],

@@ -47,6 +47,8 @@ class Outcome:
         metrics: The metrics as ``metrics.json`` holds them; None when it failed.
         wall_s: Wall time of the evaluation.
         worker: Host and process id of the worker.
+        max_rss_mb: The worker's peak resident memory after the evaluation, MiB; None
+            where the system does not say.
     """
 
     key: tuple[int, int, int]
@@ -55,11 +57,22 @@ class Outcome:
     metrics: dict[str, Any] | None
     wall_s: float
     worker: str
+    max_rss_mb: float | None = None
 
 
 def worker_name() -> str:
     """This process's host and process id, e.g. ``node3:4711``."""
     return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def peak_memory_mb() -> float | None:
+    """This process's peak resident memory, MiB (None where ``resource`` is missing)."""
+    try:
+        import resource
+    except ImportError:  # not on Windows
+        return None
+    kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
+    return kib / 1024.0
 
 
 def run_task(task: Task) -> Outcome:
@@ -72,11 +85,11 @@ def run_task(task: Task) -> Outcome:
         if os.environ.get("LOCOMOTOR_DEBUG"):
             reason += "\n" + traceback.format_exc()
         return Outcome(task.key, "failed", reason, None, time.perf_counter() - start,
-                       worker_name())
+                       worker_name(), peak_memory_mb())
     unstable = metrics.get("unstable")
     status, reason = ("unstable", str(unstable)) if unstable else ("ok", None)
     return Outcome(task.key, status, reason, metrics, time.perf_counter() - start,
-                   worker_name())
+                   worker_name(), peak_memory_mb())
 
 
 def evaluate_overrides(spec: ExperimentSpec, overrides: tuple[str, ...], seed: int

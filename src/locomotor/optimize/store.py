@@ -42,6 +42,10 @@ class Evaluation:
         metrics: Its metrics as ``metrics.json`` holds them; None when it failed.
         wall_s: Wall time of the evaluation in its worker.
         worker: Which worker ran it (host and process).
+        objectives: The objectives' metric values of this evaluation (one seed, not
+            negated), None where a value is missing.
+        max_rss_mb: The worker process's peak resident memory after it, MiB (None where
+            unknown): flat over a study when nothing of one evaluation stays for the next.
     """
 
     generation: int
@@ -53,6 +57,8 @@ class Evaluation:
     metrics: dict[str, Any] | None
     wall_s: float
     worker: str
+    objectives: dict[str, float | None] | None = None
+    max_rss_mb: float | None = None
 
     @property
     def key(self) -> tuple[int, int, int]:
@@ -79,6 +85,8 @@ def _tables():
                         Column("metrics", Text),
                         Column("wall_s", Float, nullable=False),
                         Column("worker", String(255), nullable=False),
+                        Column("objectives", Text),
+                        Column("max_rss_mb", Float),
                         Column("finished_at", Float, nullable=False))
     return metadata, studies, evaluations
 
@@ -173,7 +181,10 @@ class Store:
                 variables=json.dumps(list(evaluation.variables)), status=evaluation.status,
                 reason=evaluation.reason,
                 metrics=None if evaluation.metrics is None else json.dumps(evaluation.metrics),
-                wall_s=evaluation.wall_s, worker=evaluation.worker, finished_at=time.time()))
+                wall_s=evaluation.wall_s, worker=evaluation.worker,
+                objectives=None if evaluation.objectives is None
+                else json.dumps(evaluation.objectives),
+                max_rss_mb=evaluation.max_rss_mb, finished_at=time.time()))
 
     def get(self, generation: int, individual: int, seed: int) -> Evaluation | None:
         """The stored evaluation of that key, or None."""
@@ -219,14 +230,18 @@ class Store:
         table = self._evaluations
         return select(table.c.generation, table.c.individual, table.c.seed,
                       table.c.variables, table.c.status, table.c.reason, table.c.metrics,
-                      table.c.wall_s, table.c.worker).where(table.c.study == self._study)
+                      table.c.wall_s, table.c.worker, table.c.objectives,
+                      table.c.max_rss_mb).where(table.c.study == self._study)
 
 
 def _evaluation(row: Any) -> Evaluation:
-    generation, individual, seed, variables, status, reason, metrics, wall_s, worker = row
+    (generation, individual, seed, variables, status, reason, metrics, wall_s, worker,
+     objectives, max_rss_mb) = row
     return Evaluation(int(generation), int(individual), int(seed), tuple(json.loads(variables)),
                       status, reason, None if metrics is None else json.loads(metrics),
-                      float(wall_s), worker)
+                      float(wall_s), worker,
+                      None if objectives is None else json.loads(objectives),
+                      None if max_rss_mb is None else float(max_rss_mb))
 
 
 def _engine(url: str) -> Any:
