@@ -15,6 +15,7 @@ from locomotor.experiments.config import (
     config_from_jsonable,
     config_keys,
     format_config_tree,
+    resolve_key,
     to_jsonable,
 )
 from locomotor.parameters import Bounds, bounds_of, check_fields, param
@@ -271,3 +272,19 @@ def test_every_number_of_every_experiments_config_declares_its_range():
                for entry in walk_fields(experiment.default_config)
                if _numeric(entry.annotation) and entry.bounds is None]
     assert missing == []
+
+
+def test_every_leaf_of_every_experiments_config_is_set_by_its_dotted_key():
+    from locomotor.experiments.registry import experiments
+    from locomotor.parameters import walk_fields
+
+    for experiment_id, experiment in experiments().items():
+        config = experiment.default_config
+        for entry in walk_fields(config):
+            path = resolve_key(config, entry.key, experiment_id)
+            assert ".".join(path) == entry.key
+            value = entry.value
+            if isinstance(value, float | int) and not isinstance(value, bool):
+                # Set to what it is: the same config comes back, so the key reached it.
+                again = apply_overrides(config, [f"{entry.key}={value!r}"], experiment_id)
+                assert again == config, (experiment_id, entry.key)
