@@ -13,7 +13,7 @@ pool can reach here.
 Overhead per evaluation = (wall time x workers - the evaluations' own wall time) /
 evaluations, against the mean evaluation: what dispatching, collecting and storing cost.
 
-Usage: python benchmarks/optimize_scaling.py [--evaluations 24] [--duration 2]
+Usage: python benchmarks/optimize_scaling.py [--evaluations 48] [--duration 2]
 Prints one JSON object: a row per backend with ``workers``, ``backend``, ``evals_per_s``,
 ``efficiency`` (against 2 x the one-worker rate), ``overhead_fraction``, and the ceiling.
 """
@@ -100,7 +100,7 @@ def measure(backend, n: int, duration: float, folder: Path) -> dict[str, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--evaluations", type=int, default=24)
+    parser.add_argument("--evaluations", type=int, default=48)
     parser.add_argument("--duration", type=float, default=2.0)
     args = parser.parse_args()
     ceiling = cpu_ceiling()
