@@ -14,7 +14,7 @@ from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES, joint_names
 from locomotor.bodies.mjcf import SI, Units
 from locomotor.sim.model import build_hexapod_model
 
-PRESET_NAMES = ("fly", "drosophibot")
+PRESET_NAMES = ("fly", "drosophibot", "fly-nmf")
 
 
 @pytest.fixture(scope="module", params=PRESET_NAMES)
@@ -178,7 +178,7 @@ def test_feet_touch_the_ground_at_the_initial_pose(hexapod):
 # stay pressed in from the first steps; the robot's soft contacts rock by under a
 # micrometre while the body settles (within its contact_distance, see below), so
 # its touch sensors flicker to 0 now and then during the first 0.3 s.
-TOUCH_FROM = {"fly": 0.02, "drosophibot": 0.4}
+TOUCH_FROM = {"fly": 0.02, "drosophibot": 0.4, "fly-nmf": 0.02}
 
 
 def test_standing_with_zero_commands(hexapod):

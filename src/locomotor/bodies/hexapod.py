@@ -1,4 +1,4 @@
-"""Parametric hexapod body: one MJCF builder, a fly and a Drosophibot preset.
+"""Parametric hexapod body: one MJCF builder; fly, fly-nmf and Drosophibot presets.
 
 Each leg is a chain thorax -> coxa -> femur -> tibia -> tarsus in a vertical
 "leg plane" that points away from the body (yawed forward for the front legs,
@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+from locomotor.bodies import nmf_data
 from locomotor.bodies.contract import LeggedBody, LegSpec
 from locomotor.bodies.legs import JOINT_NAMES, LEG_NAMES
 from locomotor.bodies.mjcf import (
@@ -354,11 +355,57 @@ def drosophibot() -> HexapodSpec:
     )
 
 
-PRESETS = {"fly": fly, "drosophibot": drosophibot}
+NMF_LEG_YAW_DEG = (20.0, -15.0, -60.0)
+"""``fly-nmf`` leg-plane yaw, front, middle, hind, degrees (positive = forward)."""
+
+NMF_TARSUS_PITCH_DEG = 50.0
+"""``fly-nmf`` tarsus direction below the horizontal at rest, degrees."""
+
+NMF_STANDING_HEIGHT = 1.1e-3
+"""``fly-nmf`` thorax height at build time, m; the body settles to a ~1 mm COM height."""
+
+
+def _nmf_leg(leg_type: str, yaw_deg: float) -> LegGeometry:
+    """One leg pair of ``fly-nmf``: NeuroMechFly's attachment and lengths, scaled."""
+    attach_x, attach_y = nmf_data.attach_point(leg_type)
+    return LegGeometry(attach_x, attach_y, yaw_deg, *nmf_data.segment_lengths(leg_type),
+                       tarsus_pitch_deg=NMF_TARSUS_PITCH_DEG)
+
+
+def fly_nmf() -> HexapodSpec:
+    """Drosophila with NeuroMechFly's measured proportions (:mod:`~locomotor.bodies.nmf_data`).
+
+    Leg attachment points (fore-aft and lateral) and the coxa, femur, tibia and
+    tarsus lengths of each pair are NeuroMechFly's, scaled to a 3.2 mm body; the
+    legs therefore attach in the front half of the body, as a fly's do on its
+    thorax. The body capsule spans the model's head-to-abdomen length and holds
+    its scaled head, thorax and abdomen mass at the fly preset's density. Segment
+    radii and joint mechanics are the fly preset's (a body of nearly its mass).
+
+    The zero-pose data leave the standing posture open; it is set so that the body
+    stands and walks: with the hips this far forward the centre of mass lies just
+    behind the hind ThC joints, so the hind legs point 60 degrees backward (20 in
+    the fly preset; a fly's hind legs reach well behind its abdomen's front) and the
+    middle legs 15 degrees, or the tripod's support triangle misses the centre of mass
+    and the body sits back on its hind legs. The long tarsi point 50 degrees down
+    (35 in the fly preset) so that swing lifts them clear of the ground, and the
+    build-time height of 1.1 mm settles under load to a centre of mass about 1 mm high.
+    """
+    base = fly()
+    density = base.density
+    radius = nmf_data.capsule_radius(nmf_data.BODY_LENGTH, nmf_data.body_mass() / density)
+    legs = tuple(_nmf_leg(leg_type, yaw)
+                 for leg_type, yaw in zip(_LEG_TYPES, NMF_LEG_YAW_DEG, strict=True))
+    return replace(base, name="fly-nmf", body_length=nmf_data.BODY_LENGTH,
+                   body_radius=radius, standing_height=NMF_STANDING_HEIGHT,
+                   legs=legs)  # type: ignore[arg-type]
+
+
+PRESETS = {"fly": fly, "drosophibot": drosophibot, "fly-nmf": fly_nmf}
 
 
 def preset(name: str) -> HexapodSpec:
-    """A body preset by name (``fly`` or ``drosophibot``)."""
+    """A body preset by name (``fly``, ``drosophibot`` or ``fly-nmf``)."""
     try:
         return PRESETS[name]()
     except KeyError:

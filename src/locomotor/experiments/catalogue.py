@@ -17,7 +17,7 @@ _WALKNET_COMPARE_ARMS = ("rules_off", "rules_on", "attitude_off", "attitude_on")
 BUILT_IN: tuple[ExperimentSpec, ...] = (
     ExperimentSpec(
         id="hexapod-cpg-v1",
-        description="Phase-locked CPG walker on flat ground (fly or drosophibot; tripod, "
+        description="Phase-locked CPG walker on flat ground (fly, fly-nmf or drosophibot; tripod, "
         "tetrapod or wave gait)",
         config="locomotor.experiments.hexapod_cpg:HexapodCpgConfig",
         run="locomotor.experiments.hexapod_cpg:run",

@@ -34,6 +34,7 @@ class BodyName(StrEnum):
 
     FLY = "fly"
     DROSOPHIBOT = "drosophibot"
+    FLY_NMF = "fly-nmf"
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,8 @@ BODY_DEFAULTS: dict[BodyName, BodyDefaults] = {
     # Fly: ~10 steps/s as Drosophila walks; Drosophibot: the paper's 2 s cycle.
     BodyName.FLY: BodyDefaults(period_s=0.1, control_dt=1e-3, warmup_s=1.0),
     BodyName.DROSOPHIBOT: BodyDefaults(period_s=2.0, control_dt=1e-2, warmup_s=8.0),
+    # NeuroMechFly's proportions on the fly's scale: the fly's rhythm and steps.
+    BodyName.FLY_NMF: BodyDefaults(period_s=0.1, control_dt=1e-3, warmup_s=1.0),
 }
 """Per-body defaults of the values a config leaves as None."""
 
@@ -73,7 +76,7 @@ class BodyRates:
 
     Attributes:
         physics_dt: Physics step, s (None: the body's recommended one).
-        control_dt: Control step, s (None: fly 1 ms, drosophibot 10 ms).
+        control_dt: Control step, s (None: fly and fly-nmf 1 ms, drosophibot 10 ms).
         record_dt: Recording interval, s (None: 2 control steps).
     """
 
@@ -110,14 +113,15 @@ class HexapodCpgConfig:
     ``--config`` runs again.
 
     Attributes:
-        body: Body preset.
+        body: Body preset: ``fly``, ``fly-nmf`` (NeuroMechFly's proportions) or
+            ``drosophibot``.
         duration: Simulated time, s.
         warmup_s: Seconds skipped by the gait metrics while the CPG locks (None: fly
-            1 s, drosophibot 8 s).
+            and fly-nmf 1 s, drosophibot 8 s).
         contact_threshold_bw: Foot force counted as contact, fraction of body weight.
         video_fps: Frames per simulated second of ``--video``.
         walker: The CPG walker: gait, rhythm and motor profile (``walker.period_s``
-            None: fly 0.1 s, drosophibot 2.0 s).
+            None: fly and fly-nmf 0.1 s, drosophibot 2.0 s).
         rates: Physics step, control step and recording interval, s (None: the body's).
     """
 
