@@ -143,3 +143,36 @@ def test_the_shipped_campaigns_config_is_the_config_of_its_command():
     assert campaign["command"] == "locomotor run climb-learn-v1 --set trials=100"
     shipped = config_from_jsonable(ClimbLearnConfig, campaign["config"])
     assert shipped == apply_overrides(ClimbLearnConfig(), ["trials=100"], "climb-learn-v1")
+
+
+def test_the_climbing_experiments_take_either_fly_body_and_refuse_the_robot():
+    from locomotor.experiments.climb_learn import build_trial
+    from locomotor.experiments.registry import get
+
+    for experiment_id in ("climb-learn-v1", "climb-test-v1", "climb-stairs-v1"):
+        config = get(experiment_id).default_config
+        assert config.body.value == "fly"  # the earlier results' body, unchanged
+        nmf = apply_overrides(config, ["body=fly-nmf"], experiment_id)
+        assert nmf.body.value == "fly-nmf"
+        with pytest.raises(ConfigError, match=r"body = 'drosophibot': expected a fly body "
+                                              r"\(fly, fly-nmf\)"):
+            apply_overrides(config, ["body=drosophibot"], experiment_id)
+    config = apply_overrides(get("climb-learn-v1").default_config, ["body=fly-nmf"],
+                             "climb-learn-v1")
+    trial = build_trial(config, max_events=2)
+    fly = build_trial(get("climb-learn-v1").default_config, max_events=2)
+    # The NeuroMechFly body's hips sit where its data put them, not where the fly's do.
+    assert trial.loop.index.leg_names == fly.loop.index.leg_names
+    assert trial.loop.model.body_pos.tobytes() != fly.loop.model.body_pos.tobytes()
+
+
+def test_a_campaign_logged_before_a_key_existed_resumes_with_that_keys_default():
+    from locomotor.experiments.climb_learn import config_differences
+
+    now = {"config": {"body": "fly", "trials": 20, "trial": {"hold_cycles": 2.0}}, "seed": 0}
+    before = {"config": {"trials": 10, "trial": {"hold_cycles": 2.0}}, "seed": 0}
+    defaults = {"body": "fly", "trials": 20, "trial": {"hold_cycles": 2.0}}
+    assert config_differences(before, now, defaults) == []
+    changed = {"config": {**now["config"], "body": "fly-nmf"}, "seed": 0}
+    assert config_differences(before, changed, defaults) == [
+        'body = "fly" there, "fly-nmf" now']

@@ -37,7 +37,7 @@ from locomotor.analysis.climb_metrics import (
 )
 from locomotor.analysis.climb_plots import plot_best_profiles, plot_reward_distribution
 from locomotor.experiments.config import ConfigError, to_jsonable
-from locomotor.experiments.hexapod_cpg import HexapodCpgStepConfig, prepare
+from locomotor.experiments.hexapod_cpg import BodyName, HexapodCpgStepConfig, prepare
 from locomotor.experiments.output import ProgressBar, run_ending, stage, start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.experiments.shape import write_metrics
@@ -54,12 +54,16 @@ from locomotor.learn.memory import ClimbExample, ClimbMemory, load_memory, train
 from locomotor.parameters import check_fields, param
 from locomotor.sim.loop import interrupted
 
+FLY_BODIES = (BodyName.FLY, BodyName.FLY_NMF)
+"""The bodies the climbing experiments take: the paper's step heights are a fly's."""
+
 
 @dataclass(frozen=True)
 class ClimbApproach:
     """Where the walker starts and how each attempt runs, for every climbing experiment.
 
     Attributes:
+        body: The walker's body preset (``fly``, or ``fly-nmf``, NeuroMechFly's proportions).
         step_distance: Nominal distance of the (first) step's edge ahead of the start.
         start_spread: Start positions vary uniformly within this of the nominal one (less
             than ``step_distance - approach_distance``).
@@ -69,6 +73,7 @@ class ClimbApproach:
             (:class:`~locomotor.learn.climb_trial.TrialParams`).
     """
 
+    body: BodyName = BodyName.FLY
     step_distance: float = param(11e-3, unit="m", low=0.0, low_open=True)
     start_spread: float = param(1.6e-3, unit="m", low=0.0)
     approach_distance: float = param(0.8e-3, unit="m", low=0.0, low_open=True)
@@ -77,6 +82,11 @@ class ClimbApproach:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if BodyName(self.body) not in FLY_BODIES:
+            raise ConfigError(
+                f"body = {BodyName(self.body).value!r}: expected a fly body "
+                f"({', '.join(b.value for b in FLY_BODIES)}); the steps, the approach and "
+                "the memory are sized for the fly")
         room = self.step_distance - self.approach_distance
         if not self.start_spread < room:
             raise ConfigError(f"start_spread = {self.start_spread!r}: expected less than "
@@ -126,8 +136,9 @@ class ClimbLearnConfig(ClimbSetup):
 
 
 def build_trial(config: ClimbSetup, max_events: int, retest: bool = True) -> ClimbTrial:
-    """The fly's CPG walker facing the config's step, with the climbing sensor."""
-    prepared = prepare(HexapodCpgStepConfig(duration=2.0, step_height=config.step_height,
+    """The config's body walking with the CPG walker towards its step, with the climbing sensor."""
+    prepared = prepare(HexapodCpgStepConfig(body=config.body, duration=2.0,
+                                            step_height=config.step_height,
                                             step_distance=config.step_distance))
     loop = prepared.loop
     edge = StepEdge(config.step_distance, config.step_height, config.approach_distance,
@@ -201,13 +212,18 @@ def _leaves(config: dict[str, Any], path: str = "") -> dict[str, Any]:
     return leaves
 
 
-def config_differences(before: dict[str, Any], now: dict[str, Any]) -> list[str]:
+def config_differences(before: dict[str, Any], now: dict[str, Any],
+                       defaults: dict[str, Any] | None = None) -> list[str]:
     """What differs between a saved ``{"config", "seed"}`` and the run's, one entry each.
 
     An entry reads ``key = OLD there, NEW now``, for every config leaf by its dotted key
     (``trial.retest_phase``) but ``trials`` (a campaign may be extended) and for the seed.
+    A leaf the saved config lacks (a key added since it was written) counts as its value
+    in ``defaults``, a default config as JSON, when given: the campaign ran with it.
     """
     old, new = _leaves(before["config"]), _leaves(now["config"])
+    for key, value in (_leaves(defaults) if defaults is not None else {}).items():
+        old.setdefault(key, value)
     old.pop("trials", None)
     new.pop("trials", None)
     differences = [f"{key} = {_json_value(old.get(key, MISSING))} there, "
@@ -250,7 +266,8 @@ def _check_resume(out_dir: Path, config: ClimbLearnConfig, seed: int) -> LogCont
     if logged > config.trials:
         raise ConfigError(f"trials = {config.trials!r}: the log in {str(out_dir)!r} holds "
                           f"{logged} trials already; expected trials >= {logged}")
-    differences = config_differences(before, now)
+    defaults = json.loads(json.dumps(to_jsonable(type(config)())))
+    differences = config_differences(before, now, defaults)
     if differences:
         raise ConfigError(
             f"--out {out_dir}: holds a campaign of another config or seed "

@@ -113,8 +113,8 @@ def evaluate(config: ClimbStairsConfig, seed: int = 0, bar: ProgressBar | None =
         raise ConfigError("memory = '': expected the memory folder of a climb-learn-v1 run "
                           "(its memory/ subfolder), e.g. --set memory=runs/learn/memory")
     memory = load_memory(config.memory)
-    walker_config = HexapodCpgConfig().resolved()
-    spec = preset("fly")
+    walker_config = HexapodCpgConfig(body=config.body).resolved()
+    spec = preset(config.body.value)
     world = StairsWorld(heights=tuple(config.heights), distance=config.step_distance,
                         tread=config.tread, width=20 * spec.body_length,
                         size=40 * spec.body_length)
