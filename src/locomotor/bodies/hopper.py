@@ -5,6 +5,11 @@ does not pitch, as a hopper held on a boom. Its one leg ``leg`` has a hip (``hip
 position servo; positive = foot forward) and a knee (``knee``) that only a torsion spring
 and a damper hold: the knee's deflection is the leg's load signal. At rest the thigh leans
 forward and the shank back, so that the foot lies straight below the hip.
+
+Two presets: :func:`toy_hopper`, a stiff-kneed body that stands and bobs, and
+:func:`paper_hopper`, the soft-kneed body of the hopping experiments, whose open-loop hip
+oscillation P(t) = A sin(2 pi f t) + B hops forward, backward, with two-hop cycles and
+chaotically as f moves through 2.3-3.2 Hz (docs/models.md).
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from locomotor.bodies.limbs import (
     ServoJoint,
     foot,
     hinge,
+    integrating_servo,
     position_servo,
     robot_geom,
     segment,
@@ -28,6 +34,9 @@ from locomotor.parameters import check_fields, param
 
 _ROOT = "trunk"
 _LEG = "leg"
+
+HIP_DRIVES = ("position", "integrating")
+"""How the hip servo takes its command: a target angle (rad), or a target speed (rad/s)."""
 
 
 @dataclass(frozen=True)
@@ -46,6 +55,10 @@ class HopperSpec(LeggedBody):
         foot_radius: Foot sphere radius, m.
         bend_deg: Thigh lean forward of the vertical at rest, degrees.
         hip: The hip servo.
+        hip_drive: ``"position"``: the hip's command is its target angle, rad, held over a
+            control step; ``"integrating"``: its command is the target's speed, rad/s, and
+            the target (starting at rest, 0) moves at it within every physics step
+            (:func:`~locomotor.bodies.limbs.integrating_servo`).
         knee_k: Knee torsion spring, N m/rad (rest at the standing posture).
         knee_damping: Knee damper, N m s/rad.
         knee_range_deg: Symmetric knee range about rest, degrees.
@@ -71,6 +84,7 @@ class HopperSpec(LeggedBody):
     hip: ServoJoint
     knee_k: float = param(unit="N m/rad", low=0.0, low_open=True)
     knee_damping: float
+    hip_drive: str = "position"
     knee_range_deg: float = 60.0
     friction: float = 1.0
     units: Units = SI
@@ -80,6 +94,9 @@ class HopperSpec(LeggedBody):
 
     def __post_init__(self) -> None:
         check_fields(self, "HopperSpec")
+        if self.hip_drive not in HIP_DRIVES:
+            raise ValueError(f"HopperSpec.hip_drive = {self.hip_drive!r}: expected one of "
+                             f"{', '.join(HIP_DRIVES)}")
         zigzag_leg(self.thigh, self.shank, self.bend_deg)  # refuses a leg that cannot stand
 
     @property
@@ -126,7 +143,8 @@ class HopperSpec(LeggedBody):
         thigh.append(shank)
         trunk.append(thigh)
         fragment.worldbody.append(trunk)
-        fragment.actuators.append(position_servo(u, "hip", self.hip))
+        servo = integrating_servo if self.hip_drive == "integrating" else position_servo
+        fragment.actuators.append(servo(u, "hip", self.hip))
         fragment.sensors.append(touch)
         return fragment
 
@@ -149,3 +167,36 @@ def toy_hopper() -> HopperSpec:
         knee_k=60.0,
         knee_damping=0.5,
     )
+
+
+def paper_hopper() -> HopperSpec:
+    """The hopper of the hopping experiments: 1.2 kg on a soft 5 N m/rad knee spring.
+
+    Tuned (docs/models.md) so that the open-loop hip oscillation with A = 0.52 rad and
+    B = -0.05 rad hops backward near 2.3-2.4 Hz, chaotically near 2.7-2.8 Hz (where the
+    paper's behaviours lie), with two-hop cycles near 2.9-3.0 Hz and forward at one
+    stride near 3.05-3.2 Hz. The hip servo integrates its command (a target speed), so
+    that a 10 ms control step gives the sine interpolated at every physics step.
+    """
+    return HopperSpec(
+        name="paper",
+        body_length=0.30,
+        trunk_radius=0.05,
+        trunk_mass=1.0,
+        thigh=0.16,
+        shank=0.16,
+        segment_mass=0.1,
+        leg_radius=0.015,
+        foot_radius=0.02,
+        bend_deg=30.0,
+        hip=ServoJoint(kp=100.0, kv=1.0, max_torque=15.0, damping=0.1, armature=0.002,
+                       range_deg=60.0),
+        hip_drive="integrating",
+        knee_k=5.0,
+        knee_damping=0.05,
+        contact_distance=1e-3,  # the foot's clearance is measured (its touchdowns placed)
+    )
+
+
+HOPPER_PRESETS = {"toy": toy_hopper, "paper": paper_hopper}
+"""The hopper presets by name."""

@@ -71,6 +71,27 @@ def position_servo(units: Units, name: str, joint: ServoJoint) -> ET.Element:
                    forcerange=(-torque, torque))
 
 
+MAX_TARGET_SPEED = 100.0
+"""Largest target speed an integrating servo takes, rad/s (far above any gait's)."""
+
+
+def integrating_servo(units: Units, name: str, joint: ServoJoint) -> ET.Element:
+    """A position servo whose target integrates its command, a target speed in rad/s.
+
+    MuJoCo's ``intvelocity`` actuator: the target is an actuator state that starts at 0
+    (the rest posture) and moves at the commanded speed within the joint's range. A
+    controller that commands, over each control step, the chord of its target curve
+    between the step's ends gives the servo that curve interpolated at every physics
+    step, not held for a whole control step.
+    """
+    limit = math.radians(joint.range_deg)
+    torque = units.torque(joint.max_torque)
+    return element("intvelocity", name=name, joint=name, kp=units.torque(joint.kp),
+                   kv=units.torque(joint.kv), actrange=(-limit, limit),
+                   ctrlrange=(-MAX_TARGET_SPEED, MAX_TARGET_SPEED),
+                   forcerange=(-torque, torque))
+
+
 def robot_geom(name: str, **attributes: object) -> ET.Element:
     """A geom of the body: it collides with the world only, and is drawn in the robot's group."""
     return element("geom", name=name, contype=ROBOT_CONTYPE, conaffinity=ROBOT_CONAFFINITY,
