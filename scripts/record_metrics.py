@@ -54,6 +54,8 @@ SHORT_OVERRIDES: dict[str, tuple[str, ...]] = {
     "climb-test-v1": ("trials=1", "attempt_cycles=2"),
     "hexapod-cpg-step-v1": ("duration=2", "warmup_s=0.5"),
     "hexapod-cpg-v1": ("duration=2", "warmup_s=0.5"),
+    "hopper-sweep-v1": ("f_low=2.35", "f_high=3.1", "f_step=0.75", "duration=37.5",
+                        "lyapunov_s=4"),
     "mb-readout-v1": (),
     "sns-joint-response-v1": (),
     "sns-proprioception-v1": ("walk_s=3", "walk_warmup_s=1"),

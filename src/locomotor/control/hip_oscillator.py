@@ -3,8 +3,9 @@
 The oscillator's phase advances by 2 pi f dt each control step, so a change of frequency
 changes how fast the hip swings, never where it is (the target is continuous). A *leg
 step* begins at a touchdown: the foot reaching the ground after at least ``min_flight_s``
-in the air (shorter gaps are the foot's contact chattering, not a hop). Leg step 0 is
-everything before the first touchdown; leg step i uses ``frequencies[i]`` (the last one
+in the air (shorter gaps are the foot's contact chattering, not a hop); the hopper starts
+standing, so its first touchdown follows its first lift-off. Leg step 0 is everything
+before the first touchdown; leg step i uses ``frequencies[i]`` (the last one
 held once the list runs out), or the frequency :meth:`HipOscillator.set_frequency` gave
 it (a learner choosing the next step's frequency at each touchdown).
 
@@ -84,7 +85,7 @@ class HipOscillator:
         self.frequency = self.frequencies[0]
         self.target = 0.0  # an integrating servo's target starts at rest
         self.touchdown_times: list[float] = []
-        self._in_contact = False
+        self._in_contact = True  # the hopper starts standing: a touchdown needs a lift-off
         self._lift_off = -math.inf
 
     def set_frequency(self, frequency: float) -> None:

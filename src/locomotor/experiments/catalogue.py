@@ -139,5 +139,16 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         metrics="locomotor.analysis.climb_metrics:ClimbStairsMetrics",
         outputs=_CLIMB,
     ),
+    ExperimentSpec(
+        id="hopper-sweep-v1",
+        description="Open-loop hopper: hip frequency swept 2.3-3.2 Hz; forward, backward, "
+        "period-k and chaotic hopping from the stride return map and a twin-run Lyapunov "
+        "exponent",
+        config="locomotor.experiments.hopper_sweep:HopperSweepConfig",
+        run="locomotor.experiments.hopper_sweep:run",
+        evaluate="locomotor.experiments.hopper_sweep:evaluate",
+        metrics="locomotor.experiments.hopper_sweep:HopperSweepMetrics",
+        outputs=(*_RUN, "strides.npz", "bifurcation.png", "timeseries.png"),
+    ),
 )
 """Every built-in experiment's registration record."""
