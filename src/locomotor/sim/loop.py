@@ -66,12 +66,14 @@ def check_stability(
         max_speed: Root speed above which the body has flown off, m/s.
     """
     warnings = data.warning.number
-    if warnings.any():
+    if np.count_nonzero(warnings):  # cheaper than .any() on so small an array
         names = [_WARNING_NAMES[i] for i in np.flatnonzero(warnings) if i in _WARNING_NAMES]
         return SimulationUnstable(
             step_start, f"MuJoCo warning {', '.join(names)} in the control step starting here"
         )
-    if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+    # A non-finite entry makes these dot products non-finite, as does a state so large
+    # that they overflow (unstable too); two dot products cost less than two scans.
+    if not math.isfinite(data.qpos.dot(data.qpos) + data.qvel.dot(data.qvel)):
         return SimulationUnstable(step_start, "non-finite joint state after this control step")
     if root_qvel is not None:
         speed = float(np.linalg.norm(data.qvel[root_qvel : root_qvel + 3])) * length_unit
@@ -287,6 +289,9 @@ class ClosedLoop:
         # A body without a free root, or an unbounded speed, has no speed to check.
         self._root_qvel = index.root_qvel if math.isfinite(max_speed) else None
         self._adhesion = _adhesion_drive(index, self.controller)
+        # Views into the data's arrays, taken once: MuJoCo never moves them (a reset
+        # included), and each attribute access would build a new view (~0.3 us).
+        self._ctrl, self._warnings = self.data.ctrl, self.data.warning.number
         # The episode: set by reset(), advanced by step() and run().
         self._recorder: Recorder | None = None
         self._n_steps: int | None = None
@@ -478,7 +483,7 @@ class ClosedLoop:
         actuator, controller, reader = self.index.actuator, self.controller, self.reader
         perturbation, root_qvel = self.perturbation, self._root_qvel
         length, max_speed = self.units.length, self.max_speed
-        adhesion = self._adhesion
+        adhesion, ctrl, warnings = self._adhesion, self._ctrl, self._warnings
         first = self._steps_done
         command = given
         unstable = None
@@ -504,13 +509,13 @@ class ClosedLoop:
             step_start = data.time
             if perturbation is not None:
                 perturbation.apply(data, step_start)
-            data.ctrl[actuator] = command
+            ctrl[actuator] = command
             if adhesion is not None:
-                data.ctrl[adhesion[0]] = adhesion[1]
+                ctrl[adhesion[0]] = adhesion[1]
             mujoco.mj_step(model, data, substeps)
             # A warning check costs ~1 us, so it runs every step and the
             # reported time is exact; the fuller check runs at the record rate.
-            if data.warning.number.any() or recorded:
+            if recorded or np.count_nonzero(warnings):
                 unstable = check_stability(data, step_start, root_qvel, length, max_speed)
                 if unstable is not None:
                     break

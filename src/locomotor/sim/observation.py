@@ -128,6 +128,10 @@ class SensorReader:
         self._quat = slice(index.root_qpos + 3, index.root_qpos + 7)
         self._root_body = None if index.free_root else index.root_body
         self._sensor_scale = _sensor_scale(model, index, units)
+        self._has_tarsus, self._has_sensors = index.tarsus_qpos.size > 0, index.sensor_adr.size > 0
+        self._rays = [(leg, geom, radius) for leg, (geom, radius) in enumerate(self._feet)]
+        self._near = np.zeros(len(self._feet), dtype=bool)
+        self._data: mujoco.MjData | None = None  # the data whose views are bound (_bind)
         self.observation = Observation(len(index.joint_names), len(index.leg_names),
                                        len(index.sensor_adr))
 
@@ -135,39 +139,56 @@ class SensorReader:
         """Update and return the observation for the current state of ``data``."""
         obs = self.observation
         obs.time = data.time
-        np.take(data.qpos, self.index.joint_qpos, out=obs.joint_pos)
-        np.take(data.qvel, self.index.joint_qvel, out=obs.joint_vel)
-        np.take(data.sensordata, self.index.foot_touch, out=obs.foot_force)
-        obs.foot_force *= self.force
+        if data is not self._data:
+            self._bind(data)
+        qpos, sensordata = self._qpos, self._sensordata
+        # The arrays' own take(): numpy's np.take adds a wrapper call (~2 us) each time.
+        index = self.index
+        qpos.take(index.joint_qpos, out=obs.joint_pos)
+        self._qvel.take(index.joint_qvel, out=obs.joint_vel)
+        sensordata.take(index.foot_touch, out=obs.foot_force)
+        if self.force != 1.0:
+            obs.foot_force *= self.force
         np.greater(obs.foot_force, self.contact_threshold, out=obs.foot_contact)
         if self.contact_distance > 0:
             self._clearance(data, obs)
         if self._root_body is None:
-            np.multiply(data.qpos[self._pos], self.length, out=obs.body_pos)
-            obs.body_quat[:] = data.qpos[self._quat]
+            np.multiply(qpos[self._pos], self.length, out=obs.body_pos)
+            obs.body_quat[:] = qpos[self._quat]
         else:
-            np.multiply(data.xpos[self._root_body], self.length, out=obs.body_pos)
-            obs.body_quat[:] = data.xquat[self._root_body]
-        if self.index.tarsus_qpos.size:
-            np.take(data.qpos, self.index.tarsus_qpos, out=obs.tarsus_angle)
-        if self.index.sensor_adr.size:
-            np.take(data.sensordata, self.index.sensor_adr, out=obs.sensors)
+            np.multiply(self._root_xpos, self.length, out=obs.body_pos)
+            obs.body_quat[:] = self._root_xquat
+        if self._has_tarsus:
+            qpos.take(index.tarsus_qpos, out=obs.tarsus_angle)
+        if self._has_sensors:
+            sensordata.take(index.sensor_adr, out=obs.sensors)
             obs.sensors *= self._sensor_scale
         return obs
 
+    def _bind(self, data: mujoco.MjData) -> None:
+        """Take views into ``data``'s arrays once.
+
+        MuJoCo never moves them (a reset included), and each attribute access would
+        build a new view.
+        """
+        self._data = data
+        self._qpos, self._qvel, self._sensordata = data.qpos, data.qvel, data.sensordata
+        self._geom_xpos = data.geom_xpos
+        if self._root_body is not None:
+            self._root_xpos = data.xpos[self._root_body]
+            self._root_xquat = data.xquat[self._root_body]
+
     def _clearance(self, data: mujoco.MjData, obs: Observation) -> None:
         # MuJoCo casts one ray per call: ~1.3 us per foot and control step.
-        model, xpos, down, hit, groups = self.model, data.geom_xpos, self._down, self._hit, \
+        model, xpos, down, hit, groups = self.model, self._geom_xpos, self._down, self._hit, \
             self._world_only
-        for leg, (geom, radius) in enumerate(self._feet):
+        clearance, length = obs.foot_clearance, self.length
+        for leg, geom, radius in self._rays:
             distance = mujoco.mj_ray(model, data, xpos[geom], down, groups, 1, -1, hit)
-            if distance < 0:
-                obs.foot_clearance[leg] = CLEARANCE_CUTOFF
-            else:
-                obs.foot_clearance[leg] = max(0.0, (distance - radius) * self.length)
-        np.logical_or(
-            obs.foot_contact, obs.foot_clearance < self.contact_distance, out=obs.foot_contact
-        )
+            clearance[leg] = (CLEARANCE_CUTOFF if distance < 0
+                              else max(0.0, (distance - radius) * length))
+        np.less(clearance, self.contact_distance, out=self._near)
+        np.logical_or(obs.foot_contact, self._near, out=obs.foot_contact)
 
 
 def _sensor_scale(model: mujoco.MjModel, index: LeggedIndex, units: Units) -> np.ndarray:
