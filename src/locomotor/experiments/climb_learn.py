@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,12 +35,13 @@ from locomotor.analysis.climb_metrics import (
     named_values,
 )
 from locomotor.analysis.climb_plots import plot_best_profiles, plot_reward_distribution
-from locomotor.experiments.config import ConfigError, to_jsonable
+from locomotor.experiments import resume
+from locomotor.experiments.config import ConfigError
 from locomotor.experiments.hexapod_cpg import BodyName, HexapodCpgStepConfig, prepare
 from locomotor.experiments.output import ProgressBar, run_ending, stage, start_run
 from locomotor.experiments.registry import RunOptions
 from locomotor.experiments.shape import write_metrics
-from locomotor.learn.campaign import LogContents, OnStep, read_log_contents, run_campaign
+from locomotor.learn.campaign import LogContents, OnStep, run_campaign
 from locomotor.learn.climb_trial import ClimbTrial, TrialConfig, TrialParams
 from locomotor.learn.climbing import (
     CLIMB_PARAMETERS,
@@ -171,46 +171,7 @@ def trial_heartbeat(bar: ProgressBar, then: OnStep | None = None) -> OnStep:
     return on_step
 
 
-MISSING = object()  # a key one of two configs lacks
-
-
-def _json_value(value: object) -> str:
-    return "missing" if value is MISSING else json.dumps(value)
-
-
-def _read_saved_run(path: Path) -> dict[str, Any]:
-    """A campaign's ``config.json`` read and checked: {"config": {...}, "seed": N}.
-
-    Raises:
-        ConfigError: Naming the file and what was expected.
-    """
-    expected = ('expected the JSON object {"config": {...}, "seed": N} that climb-learn-v1 '
-                'writes; restore it, or resume in a new folder')
-    try:
-        saved = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(f"{path}: cannot be read ({error}); {expected}") from None
-    except json.JSONDecodeError as error:
-        raise ConfigError(f"{path}: is not JSON (line {error.lineno}, column {error.colno}); "
-                          f"{expected}") from None
-    if not (isinstance(saved, dict) and isinstance(saved.get("config"), dict)
-            and "seed" in saved):
-        raise ConfigError(f"{path}: holds {type(saved).__name__} "
-                          f"{json.dumps(saved)[:60]}; {expected}")
-    return saved
-
-
-def _leaves(config: dict[str, Any], path: str = "") -> dict[str, Any]:
-    """A config's JSON object flattened to its leaves by dotted key."""
-    leaves: dict[str, Any] = {}
-    for key, value in config.items():
-        dotted = f"{path}.{key}" if path else key
-        if isinstance(value, dict):
-            leaves.update(_leaves(value, dotted))
-        else:
-            leaves[dotted] = value
-    return leaves
-
+ID = "climb-learn-v1"
 
 NOT_IN_TRIALS = ("trials", "extend_memory", "memory_epochs")
 """Config keys no trial depends on: a log resumes under another value of them."""
@@ -220,26 +181,11 @@ def config_differences(before: dict[str, Any], now: dict[str, Any],
                        defaults: dict[str, Any] | None = None) -> list[str]:
     """What differs between a saved ``{"config", "seed"}`` and the run's, one entry each.
 
-    An entry reads ``key = OLD there, NEW now``, for every config leaf by its dotted key
-    (``trial.retest_phase``) but those of :data:`NOT_IN_TRIALS` (a campaign may be extended,
-    and its memory learned again with another ``extend_memory`` or epoch count) and for
-    the seed.
-    A leaf the saved config lacks (a key added since it was written) counts as its value
-    in ``defaults``, a default config as JSON, when given: the campaign ran with it.
+    As :func:`locomotor.experiments.resume.config_differences`, leaving out the keys of
+    :data:`NOT_IN_TRIALS` (a campaign may be extended, and its memory learned again with
+    another ``extend_memory`` or epoch count).
     """
-    old, new = _leaves(before["config"]), _leaves(now["config"])
-    for key, value in (_leaves(defaults) if defaults is not None else {}).items():
-        old.setdefault(key, value)
-    for key in NOT_IN_TRIALS:
-        old.pop(key, None)
-        new.pop(key, None)
-    differences = [f"{key} = {_json_value(old.get(key, MISSING))} there, "
-                   f"{_json_value(new.get(key, MISSING))} now"
-                   for key in sorted(old.keys() | new.keys())
-                   if old.get(key, MISSING) != new.get(key, MISSING)]
-    if before["seed"] != now["seed"]:
-        differences.append(f"seed = {_json_value(before['seed'])} there, {now['seed']} now")
-    return differences
+    return resume.config_differences(before, now, NOT_IN_TRIALS, defaults)
 
 
 def _check_resume(out_dir: Path, config: ClimbLearnConfig, seed: int) -> LogContents:
@@ -248,56 +194,17 @@ def _check_resume(out_dir: Path, config: ClimbLearnConfig, seed: int) -> LogCont
     Only the keys of :data:`NOT_IN_TRIALS` may differ: trial ``i`` depends neither on how
     many there are, so a campaign can be extended by more trials, nor on the memory learned
     after them, so a finished campaign's best climb can be learned again together with
-    another memory (``extend_memory``). A log whose ``config.json`` is gone is refused
-    too: what config and seed its trials ran with can no longer be told.
+    another memory (``extend_memory``).
 
     Raises:
         ConfigError: Naming the file and what was expected, before anything is written.
     """
-    saved, log = out_dir / "config.json", out_dir / "trials.jsonl"
-    try:
-        contents = read_log_contents(log)  # a malformed log is bad input, refused before a write
-    except ValueError as error:
-        raise ConfigError(str(error)) from None
-    if not log.exists():
-        return contents
-    logged = len(contents.records)
-    if not saved.exists():
-        if logged:
-            raise ConfigError(
-                f"{log}: holds {logged} trial(s) but {saved.name} is not beside it, so the "
-                f"config and seed they ran with are unknown; expected the campaign's "
-                f"{saved.name} back to resume it, or a new --out folder (or remove "
-                f"{log.name} to start over)")
-        return contents
-    before = _read_saved_run(saved)
-    now = json.loads(json.dumps({"config": to_jsonable(config), "seed": seed}))
-    if logged > config.trials:
-        raise ConfigError(f"trials = {config.trials!r}: the log in {str(out_dir)!r} holds "
-                          f"{logged} trials already; expected trials >= {logged}")
-    defaults = json.loads(json.dumps(to_jsonable(type(config)())))
-    differences = config_differences(before, now, defaults)
-    if differences:
-        raise ConfigError(
-            f"--out {out_dir}: holds a campaign of another config or seed "
-            f"({'; '.join(differences)}); expected the same config and seed to resume it, "
-            f"--overwrite to replace it, or a new folder")
-    return contents
+    return resume.check_resume(out_dir, config, seed, ID, NOT_IN_TRIALS)
 
 
 def say_resume(log: Path, contents: LogContents, n_trials: int) -> None:
     """Say on stderr, in a line each, that a campaign resumes and that a cut line was dropped."""
-    if contents.cut_line is not None:
-        print(f"climb-learn-v1: {log}: line {contents.cut_line} is not JSON, a line cut short "
-              f"(e.g. by a kill), and is dropped; trial {contents.cut_line} runs again",
-              file=sys.stderr)
-    logged = len(contents.records)
-    if logged >= n_trials:
-        print(f"climb-learn-v1: all {n_trials} trials are logged in {log} already; none to run",
-              file=sys.stderr)
-    elif logged:
-        print(f"climb-learn-v1: resuming at trial {logged + 1} of {n_trials} ({logged} logged "
-              f"in {log})", file=sys.stderr)
+    resume.say_resume(ID, log, contents, n_trials)
 
 
 def memory_examples(config: ClimbLearnConfig, trials: list[dict[str, Any]],

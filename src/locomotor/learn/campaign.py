@@ -16,10 +16,7 @@ memory only when it beats the best so far.
 
 from __future__ import annotations
 
-import contextlib
-import json
 import math
-import os
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -30,6 +27,13 @@ import numpy as np
 
 from locomotor.learn.climb_trial import ClimbTrial, TrialResult
 from locomotor.learn.climbing import ClimbPhase
+from locomotor.learn.trial_log import (
+    LogContents,
+    read_for_resume,
+    read_log,
+    read_log_contents,
+    run_logged_trials,
+)
 from locomotor.sim.loop import keep_interrupted
 
 __all__ = ["CampaignSummary", "LogContents", "best_climb", "read_log", "read_log_contents",
@@ -69,66 +73,6 @@ def trial_record(index: int, start_offset: float, result: TrialResult) -> dict[s
     }
 
 
-@dataclass(frozen=True)
-class LogContents:
-    """What a campaign's log holds.
-
-    Attributes:
-        records: The complete trial records, in order.
-        cut_line: Number (from 1) of the last line when it was not JSON, a line cut short
-            by a kill, which is dropped so that its trial runs again; None if none was.
-    """
-
-    records: list[dict[str, Any]]
-    cut_line: int | None = None
-
-
-def read_log_contents(path: Path) -> LogContents:
-    """The trial records of a log and whether its last line was cut short (missing file: none).
-
-    Raises:
-        ValueError: Naming the file and the line, on a file that cannot be read as text, a
-            line before the last that is not JSON, or a line that is JSON but not a
-            trial's record (not an object, or another trial's number).
-    """
-    if not path.exists():
-        return LogContents([])
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as error:
-        raise ValueError(f"{path}: cannot be read as text ({error}); expected the campaign's "
-                         f"log, one trial's JSON record per line") from None
-    records = []
-    for number, line in enumerate(lines):
-        try:
-            record = json.loads(line)
-        except json.JSONDecodeError as error:
-            if number == len(lines) - 1:
-                return LogContents(records, number + 1)  # cut short by a kill: it reruns
-            raise ValueError(
-                f"{path}: line {number + 1} is not JSON (column {error.colno}) and "
-                f"{len(lines) - number - 1} line(s) follow it; expected one trial's JSON record "
-                f"per line (only the last line, cut short by a kill, is dropped): repair or "
-                f"remove line {number + 1}, or resume from a new folder") from None
-        if not isinstance(record, dict):
-            raise ValueError(f"{path}: line {number + 1} holds {type(record).__name__} "
-                             f"{_shorten(line)}, expected a JSON object (one trial's record)")
-        if record.get("trial") != number:
-            raise ValueError(f"{path}: line {number + 1} holds trial {record.get('trial')!r}, "
-                             f"expected trial {number}")
-        records.append(record)
-    return LogContents(records)
-
-
-def read_log(path: Path) -> list[dict[str, Any]]:
-    """The complete trial records of a log, in order (see :func:`read_log_contents`)."""
-    return read_log_contents(path).records
-
-
-def _shorten(text: str, limit: int = 60) -> str:
-    return text if len(text) <= limit else text[:limit] + "..."
-
-
 def best_climb(trials: list[dict[str, Any]]) -> int | None:
     """Index of the climbing trial with the highest cumulative reward (earliest on a tie)."""
     best, reward = None, -math.inf
@@ -160,47 +104,17 @@ def run_campaign(trial: ClimbTrial, n_trials: int, seed: int, log_path: Path | N
         ValueError: On bad arguments, or a log longer than ``n_trials``, out of order or
             with an unreadable line before its last.
     """
-    if not (isinstance(n_trials, int) and n_trials >= 1):
-        raise ValueError(f"n_trials = {n_trials!r}: expected an integer >= 1")
     if not (math.isfinite(start_spread) and start_spread >= 0):
         raise ValueError(f"start_spread = {start_spread!r}: expected a distance >= 0 m")
-    trials = read_log(log_path) if log_path is not None else []
-    if len(trials) > n_trials:
-        raise ValueError(f"{log_path}: holds {len(trials)} trials, more than n_trials = "
-                         f"{n_trials}")
-    if log_path is not None:
-        _drop_partial_line(log_path, len(trials))
+    trials = read_for_resume(log_path, n_trials)
     children = np.random.SeedSequence(seed).spawn(n_trials)
-    ran = 0
-    with log_path.open("a") if log_path is not None else contextlib.nullcontext() as log:
-        for index in range(len(trials), n_trials):
-            rng = np.random.default_rng(children[index])
-            offset = float(rng.uniform(-start_spread, start_spread))
-            try:
-                result = trial.run(rng, start_offset=offset, on_step=on_step)
-            except KeyboardInterrupt:
-                # Inside keep_on_interrupt the trials done so far stay the campaign's (and
-                # its log's, which resumes with the one stopped); outside it, stop at once.
-                if not keep_interrupted(trial.loop.data.time):
-                    raise
-                break
-            record = trial_record(index, offset, result)
-            if log is not None:  # each trial on disk as it ends: a kill loses none
-                log.write(json.dumps(record) + "\n")
-                log.flush()
-                os.fsync(log.fileno())
-            trials.append(record)
-            ran += 1
-            if on_trial is not None:
-                on_trial()
+
+    def run_trial(index: int) -> dict[str, Any]:
+        rng = np.random.default_rng(children[index])
+        offset = float(rng.uniform(-start_spread, start_spread))
+        return trial_record(index, offset, trial.run(rng, start_offset=offset,
+                                                     on_step=on_step))
+
+    ran = run_logged_trials(trials, n_trials, log_path, run_trial,
+                            lambda: keep_interrupted(trial.loop.data.time), on_trial)
     return CampaignSummary(trials, ran, best_climb(trials))
-
-
-def _drop_partial_line(path: Path, complete: int) -> None:
-    """Cut a log back to its first ``complete`` lines (drops a line a kill cut short)."""
-    if not path.exists():
-        return
-    lines = path.read_text().splitlines(keepends=True)
-    if len(lines) > complete or (lines and not lines[-1].endswith("\n")):
-        path.write_text("".join(line if line.endswith("\n") else line + "\n"
-                                for line in lines[:complete]))
