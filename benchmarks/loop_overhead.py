@@ -22,9 +22,16 @@ import time
 import mujoco
 import numpy as np
 
+from locomotor.bodies.hopper import paper_hopper
+from locomotor.control.hip_oscillator import HipOscillator
 from locomotor.experiments import sns_walk, walknet
 from locomotor.experiments.config import ConfigError
 from locomotor.experiments.hexapod_cpg import HexapodCpgConfig, prepare
+from locomotor.experiments.hopper_sweep import CONTROL_DT
+from locomotor.sim.loop import legged_loop
+from locomotor.sim.model import build_body_model
+from locomotor.sim.rates import Rates
+from locomotor.worlds.terrain import FlatWorld
 
 
 def closed_loop_seconds(prepared, duration: float, seed: int) -> tuple[float, np.ndarray]:
@@ -102,6 +109,17 @@ def configs(duration: float) -> tuple:
             sns_walk.SnsWalkConfig(duration=10 * duration, warmup_s=0.0))
 
 
+class PreparedHopper:
+    """The hopper of ``hopper-sweep-v1`` at 3.1 Hz (forward period-1): its loop."""
+
+    def __init__(self) -> None:
+        body = paper_hopper()
+        model = build_body_model(body, FlatWorld(size=200.0))
+        oscillator = HipOscillator(0.52, -0.05, [3.1], drive=body.hip_drive)
+        self.loop = legged_loop(model, Rates(body.physics_dt, CONTROL_DT, CONTROL_DT),
+                                oscillator)
+
+
 def measure_all(duration: float, repeats: int) -> list[dict]:
     """Every case, timed as :func:`measure` does."""
     cpg, walker, sns = configs(duration)
@@ -112,6 +130,10 @@ def measure_all(duration: float, repeats: int) -> list[dict]:
                                           "goal_ratio": 1.5}, duration, repeats),
         measure(sns_walk.prepare(sns), {"controller": "sns_walker", "body": "drosophibot",
                                         "goal_ratio": 1.5}, 10 * duration, repeats),
+        # The hopper's 10 ms control step spans 20 physics steps: 10 times the fly's
+        # duration gives it as many control steps.
+        measure(PreparedHopper(), {"controller": "hip_oscillator", "body": "hopper-paper",
+                                   "goal_ratio": 1.25}, 10 * duration, repeats),
     ]
 
 
@@ -132,7 +154,7 @@ def main() -> None:
     print(json.dumps({
         "benchmark": "loop_overhead",
         "goal": "ratio_closed_loop_to_bare <= goal_ratio per case (CPG walker 1.25 and Walknet "
-        "1.5 on the fly, SNS walker 1.5 on Drosophibot)",
+        "1.5 on the fly, SNS walker 1.5 on Drosophibot, hip oscillator 1.25 on the hopper)",
         "machine": platform.processor() or platform.machine(),
         "python": platform.python_version(),
         "mujoco": mujoco.__version__,

@@ -24,8 +24,8 @@ BAND_SET = [f"{key}={value}" for key, value in BAND.items()]
 
 @pytest.fixture(scope="module")
 def band():
-    """The two-frequency band, each with a short (4 s) twin estimate."""
-    config = HopperSweepConfig(**BAND, lyapunov_s=4.0)
+    """The two-frequency band, each with a short (10 s) twin estimate."""
+    config = HopperSweepConfig(**BAND, lyapunov_s=10.0)
     return hopper_sweep.evaluate(config, 0)
 
 

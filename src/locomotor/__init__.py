@@ -1,7 +1,8 @@
 """locomotor: neural locomotion control for legged robots simulated in MuJoCo.
 
-Importing the package registers its Gymnasium environment, so that
-``gymnasium.make("locomotor/Hexapod-v0")`` works after ``import locomotor``. The
+Importing the package registers its Gymnasium environments, so that
+``gymnasium.make("locomotor/Hexapod-v0")`` and ``gymnasium.make("locomotor/HopperTerrain-v0")``
+work after ``import locomotor``. The
 registration names the environment's module without importing it: MuJoCo and the
 bodies load only when an environment is made.
 """
@@ -15,6 +16,9 @@ __version__ = "0.1.0"
 
 GYM_ENV_ID = "locomotor/Hexapod-v0"
 """Gymnasium id of :class:`locomotor.sim.gym_env.HexapodEnv`."""
+
+HOPPER_ENV_ID = "locomotor/HopperTerrain-v0"
+"""Gymnasium id of :class:`locomotor.sim.hopper_env.HopperTerrainEnv`."""
 
 
 def select_gl_backend() -> None:
@@ -31,13 +35,16 @@ def select_gl_backend() -> None:
 
 
 def _register_gym_env() -> None:
-    """Register :data:`GYM_ENV_ID` with Gymnasium (idempotent; nothing without Gymnasium)."""
+    """Register the environments with Gymnasium (idempotent; nothing without Gymnasium)."""
     try:
         import gymnasium
     except ImportError:  # the library works without it; only the environment needs it
         return
     if GYM_ENV_ID not in gymnasium.registry:
         gymnasium.register(id=GYM_ENV_ID, entry_point="locomotor.sim.gym_env:HexapodEnv")
+    if HOPPER_ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=HOPPER_ENV_ID,
+                           entry_point="locomotor.sim.hopper_env:HopperTerrainEnv")
 
 
 select_gl_backend()

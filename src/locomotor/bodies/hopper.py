@@ -132,6 +132,9 @@ class HopperSpec(LeggedBody):
             f"{_ROOT}_geom", type="capsule", mass=u.kg(self.trunk_mass),
             fromto=u.lens((-half, 0, 0, half, 0, 0)), size=(u.len(self.trunk_radius),),
             rgba="0.35 0.4 0.5 1"))
+        # A camera that follows the trunk from the side keeps the hopper in a video's view.
+        trunk.append(element("camera", name="side", mode="trackcom",
+                             pos=u.lens((0.0, -1.6, 0.05)), xyaxes=(1, 0, 0, 0, 0, 1)))
         thigh = element("body", name="thigh")
         thigh.append(servo_hinge(u, "hip", self.hip))
         thigh.append(segment(u, "thigh_geom", knee, self.leg_radius, self.segment_mass))
@@ -195,6 +198,9 @@ def paper_hopper() -> HopperSpec:
         knee_k=5.0,
         knee_damping=0.05,
         contact_distance=1e-3,  # the foot's clearance is measured (its touchdowns placed)
+        # 0.25 ms: the stride return map at 2.40 Hz is still changing between 0.5 ms
+        # (period 2) and 0.25 ms (period 1); the other regimes are the same at both.
+        physics_dt=2.5e-4,
     )
 
 

@@ -37,7 +37,7 @@ def check_frequencies(name: str, frequencies: Sequence[float]) -> tuple[float, .
         raise ValueError(f"{name} = {frequencies!r}: expected a non-empty list of "
                          "frequencies > 0 Hz")
     for value in values:
-        if (isinstance(value, bool) or not isinstance(value, int | float | np.floating)
+        if (isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer)
                 or not math.isfinite(value) or value <= 0):
             raise ValueError(f"{name} = {frequencies!r}: {value!r} is not a finite "
                              "frequency > 0 Hz")
@@ -63,11 +63,14 @@ class HipOscillator:
 
     def __init__(self, amplitude: float, offset: float, frequencies: Sequence[float],
                  drive: str = "integrating", min_flight_s: float = 0.05) -> None:
-        if not (isinstance(amplitude, int | float) and math.isfinite(amplitude)
-                and amplitude > 0):
+        if (isinstance(amplitude, bool) or not isinstance(amplitude, int | float)
+                or not math.isfinite(amplitude) or amplitude <= 0):
             raise ValueError(f"amplitude = {amplitude!r}: expected a finite number > 0 rad")
         if not (isinstance(offset, int | float) and math.isfinite(offset)):
             raise ValueError(f"offset = {offset!r}: expected a finite number of rad")
+        if not (isinstance(min_flight_s, int | float) and math.isfinite(min_flight_s)
+                and min_flight_s >= 0):
+            raise ValueError(f"min_flight_s = {min_flight_s!r}: expected a finite time >= 0 s")
         if drive not in HIP_DRIVES:
             raise ValueError(f"drive = {drive!r}: expected one of {', '.join(HIP_DRIVES)}")
         self.amplitude, self.offset = float(amplitude), float(offset)

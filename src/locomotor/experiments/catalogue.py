@@ -150,5 +150,26 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         metrics="locomotor.experiments.hopper_sweep:HopperSweepMetrics",
         outputs=(*_RUN, "strides.npz", "bifurcation.png", "timeseries.png"),
     ),
+    ExperimentSpec(
+        id="hopper-qlearn-v1",
+        description="Hopper over random blocks: Q-learning of the hip frequency of each leg "
+        "step from a delayed reward (or random search); resumable trial log",
+        config="locomotor.experiments.hopper_qlearn:HopperQLearnConfig",
+        run="locomotor.experiments.hopper_qlearn:run",
+        evaluate="locomotor.experiments.hopper_qlearn:evaluate",
+        metrics="locomotor.experiments.hopper_qlearn:HopperQLearnMetrics",
+        outputs=(*_RUN, "trials.jsonl", "q_table.npz", "best_sequence.json",
+                 "learning_curve.png", "policy_tiles.png"),
+        resumes_from="trials.jsonl",
+    ),
+    ExperimentSpec(
+        id="hopper-replay-v1",
+        description="Replay a learned hopper frequency sequence over its terrain (with a video)",
+        config="locomotor.experiments.hopper_replay:HopperReplayConfig",
+        run="locomotor.experiments.hopper_replay:run",
+        evaluate="locomotor.experiments.hopper_replay:evaluate",
+        metrics="locomotor.experiments.hopper_replay:HopperReplayMetrics",
+        outputs=(*_RUN, "trace.npz", "replay.png", "video.mp4"),
+    ),
 )
 """Every built-in experiment's registration record."""

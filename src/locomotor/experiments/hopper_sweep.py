@@ -129,12 +129,7 @@ class HopperSweepConfig:
         Raises:
             ConfigError: Naming the first bad key, its value and what was expected.
         """
-        if not isinstance(self.body, str) or self.body not in HOPPER_PRESETS:
-            raise ConfigError(f"body = {self.body!r}: expected one of "
-                              f"{', '.join(sorted(HOPPER_PRESETS))}")
-        if not HOPPER_PRESETS[self.body]().contact_distance > 0:
-            raise ConfigError(f"body = {self.body!r}: expected a preset that measures its "
-                              "foot's clearance (contact_distance > 0), such as 'paper'")
+        check_hopper_body(self.body, clearance=True)
         if not isinstance(self.lyapunov, bool):
             raise ConfigError(f"lyapunov = {self.lyapunov!r}: expected true or false")
         check_tree(self, {})
@@ -162,6 +157,22 @@ class HopperSweepConfig:
         """The sweep's frequencies, Hz: ``f_low + k f_step`` up to ``f_high``."""
         n = _n_frequencies(self.f_low, self.f_high, self.f_step)
         return tuple(round(self.f_low + k * self.f_step, 9) for k in range(n))
+
+
+def check_hopper_body(name: object, clearance: bool = False) -> HopperSpec:
+    """The hopper preset ``name``; with ``clearance``, one that measures its foot's clearance.
+
+    Raises:
+        ConfigError: Naming ``body``, the value and what was expected.
+    """
+    if not isinstance(name, str) or name not in HOPPER_PRESETS:
+        raise ConfigError(f"body = {name!r}: expected one of "
+                          f"{', '.join(sorted(HOPPER_PRESETS))}")
+    body = HOPPER_PRESETS[name]()
+    if clearance and not body.contact_distance > 0:
+        raise ConfigError(f"body = {name!r}: expected a preset that measures its "
+                          "foot's clearance (contact_distance > 0), such as 'paper'")
+    return body
 
 
 def _n_frequencies(f_low: float, f_high: float, f_step: float) -> int:
