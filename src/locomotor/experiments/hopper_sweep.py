@@ -19,10 +19,10 @@ open-loop command alone drives it, so it is the same in both twins (part of the 
 not of the hopping state), and a difference put into it would persist unchanged. The twin
 starts :data:`LYAPUNOV_D0` away along the diagonal of that metric and is renormalised after
 every control step (10 ms): within a step the separation grows by a factor of at most
-about 70 at a landing, which a d0 of 1e-7 keeps linear (1e-8 gives the same exponents; 1e-6
-and more do not).
+about 70 at a landing (measured with a 0.5 ms physics step), which a d0 of 1e-7 keeps
+linear (1e-8 gives the same exponents; 1e-6 and more do not).
 
-Rates: the body's physics step (0.5 ms), a 10 ms control step, a sample every 10 ms. The
+Rates: the body's physics step (0.25 ms), a 10 ms control step, a sample every 10 ms. The
 world is a flat plane of half-size ``max(200 m, 5 m/s x duration)``, large enough that the
 foot's clearance rays never run off it (the hopper travels at about 1 m/s).
 
