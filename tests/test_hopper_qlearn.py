@@ -137,7 +137,7 @@ def test_a_table_of_another_shape_is_refused(tmp_path):
 
 @pytest.mark.parametrize(("setting", "words"), [
     ("frequencies=2.5,nan", "frequencies=nan: expected a finite number"),
-    ("frequencies=2.5,-3", "frequencies = (2.5, -3.0): -3.0 is not a finite frequency"),
+    ("frequencies=2.5,-3", "frequencies = (2.5, -3.0): expected a finite number > 0 Hz"),
     ("amplitude=0", "amplitude = 0.0: expected"),
     ("learner=greedy", "learner = 'greedy': expected one of qlearning, random"),
 ])

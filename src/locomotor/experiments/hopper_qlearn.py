@@ -120,13 +120,14 @@ class HopperQLearnConfig(HopSetup):
         q_table: A saved table (``q_table.npz``) to start from, or ``"none"`` for zeros.
     """
 
-    frequencies: tuple[float, ...] = DEFAULT_FREQUENCIES
+    frequencies: tuple[float, ...] = param(DEFAULT_FREQUENCIES, unit="Hz", low=0.0,
+                                           low_open=True)
     learner: str = "qlearning"
     trials: int = param(500, low=1, high=1_000_000, integer=True)
     alpha: float = param(0.5, low=0.0, high=1.0, low_open=True)
     gamma: float = param(0.9, low=0.0, high=1.0)
     epsilon: float = param(0.1, low=0.0, high=1.0)
-    failure_reward: float = -5.0
+    failure_reward: float = param(-5.0, low=-1e6, high=1e6)
     q_table: str = "none"
 
     def validate(self) -> None:

@@ -22,7 +22,7 @@ import numpy as np
 
 from locomotor.bodies.mjcf import SI, MjcfFragment, Units
 from locomotor.parameters import check_fields, param
-from locomotor.worlds.terrain import _box, _ground
+from locomotor.worlds.terrain import ground_plane, world_box
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,7 @@ class BlockTerrain:
 
     def build(self, units: Units = SI) -> MjcfFragment:
         """MJCF of the track, written in ``units``."""
-        fragment = _ground(self.size, self.friction, units)
+        fragment = ground_plane(self.size, self.friction, units)
         edges, heights = self.edges, self.heights
         for index, height in enumerate(heights):
             if not height > 0 or not math.isfinite(height):
@@ -103,6 +103,6 @@ class BlockTerrain:
             length = edges[index + 1] - edges[index]
             center = (edges[index] + 0.5 * length, 0.0, 0.5 * height)
             half = (0.5 * length, 0.5 * self.width, 0.5 * height)
-            fragment.worldbody.append(_box(f"block{index}", center, half, self.friction,
+            fragment.worldbody.append(world_box(f"block{index}", center, half, self.friction,
                                            units))
         return fragment

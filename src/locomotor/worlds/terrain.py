@@ -8,6 +8,7 @@ nothing of bodies; :func:`locomotor.sim.model.build_model` joins the two.
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +29,8 @@ def _check_positive(owner: str, **values: float) -> None:
             raise ValueError(f"{owner}.{name} = {value!r}: expected a finite value > 0")
 
 
-def _ground(size: float, friction: float, u: Units) -> MjcfFragment:
+def ground_plane(size: float, friction: float, u: Units) -> MjcfFragment:
+    """A world of a checkered ground plane of half-extent ``size`` m and a light above it."""
     fragment = MjcfFragment()
     fragment.assets.append(
         element(
@@ -65,8 +67,9 @@ def _ground(size: float, friction: float, u: Units) -> MjcfFragment:
     return fragment
 
 
-def _box(name: str, center: tuple[float, float, float], half: tuple[float, float, float],
-         friction: float, u: Units):
+def world_box(name: str, center: tuple[float, float, float], half: tuple[float, float, float],
+              friction: float, u: Units) -> ET.Element:
+    """A box of the world (steps, stairs, blocks): ``center`` and ``half`` sizes in m."""
     return element(
         "geom",
         name=name,
@@ -97,7 +100,7 @@ class FlatWorld:
 
     def build(self, units: Units = SI) -> MjcfFragment:
         """MJCF of this world, written in ``units``."""
-        return _ground(self.size, self.friction, units)
+        return ground_plane(self.size, self.friction, units)
 
 
 @dataclass(frozen=True)
@@ -128,10 +131,10 @@ class StepWorld:
 
     def build(self, units: Units = SI) -> MjcfFragment:
         """MJCF of this world, written in ``units``."""
-        fragment = _ground(self.size, self.friction, units)
+        fragment = ground_plane(self.size, self.friction, units)
         center = (self.distance + 0.5 * self.depth, 0.0, 0.5 * self.height)
         half = (0.5 * self.depth, 0.5 * self.width, 0.5 * self.height)
-        fragment.worldbody.append(_box("step", center, half, self.friction, units))
+        fragment.worldbody.append(world_box("step", center, half, self.friction, units))
         return fragment
 
 
@@ -167,7 +170,7 @@ class StairsWorld:
 
     def build(self, units: Units = SI) -> MjcfFragment:
         """MJCF of this world, written in ``units``: each stair a box up to its level."""
-        fragment = _ground(self.size, self.friction, units)
+        fragment = ground_plane(self.size, self.friction, units)
         level = 0.0
         for index, height in enumerate(self.heights):
             level += height
@@ -177,7 +180,8 @@ class StairsWorld:
             depth = max(self.tread, 0.5 * self.size) if last else self.tread
             center = (start + 0.5 * depth, 0.0, 0.5 * level)
             half = (0.5 * depth, 0.5 * self.width, 0.5 * level)
-            fragment.worldbody.append(_box(f"stair{index}", center, half, self.friction, units))
+            fragment.worldbody.append(world_box(f"stair{index}", center, half, self.friction,
+                                                units))
         return fragment
 
 
@@ -240,7 +244,7 @@ class UnevenWorld:
 
     def build(self, units: Units = SI) -> MjcfFragment:
         """MJCF of this world, written in ``units``: a height-field patch on a plane."""
-        fragment = _ground(max(2 * self.extent, 1e-3), self.friction, units)
+        fragment = ground_plane(max(2 * self.extent, 1e-3), self.friction, units)
         heights = self.heights()
         n = heights.shape[0]
         fragment.assets.append(
