@@ -171,5 +171,15 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         metrics="locomotor.experiments.hopper_replay:HopperReplayMetrics",
         outputs=(*_RUN, "trace.npz", "replay.png", "video.mp4"),
     ),
+    ExperimentSpec(
+        id="quadruped-turning-v1",
+        description="Running quadruped (one servo and a passive elastic knee per leg): "
+        "turning rate against each of the eight oscillator motor variables (fig. 2.7d)",
+        config="locomotor.experiments.quadruped_turning:QuadrupedTurningConfig",
+        run="locomotor.experiments.quadruped_turning:run",
+        evaluate="locomotor.experiments.quadruped_turning:evaluate",
+        metrics="locomotor.experiments.quadruped_turning:QuadrupedTurningMetrics",
+        outputs=(*_RUN, "turning.png"),
+    ),
 )
 """Every built-in experiment's registration record."""
