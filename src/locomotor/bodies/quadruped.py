@@ -10,7 +10,9 @@ and an accelerometer (``trunk_accel``).
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from typing import Any
 
 from locomotor.bodies.contract import LeggedBody, LegSpec
 from locomotor.bodies.limbs import (
@@ -29,6 +31,28 @@ from locomotor.parameters import check_fields, param
 QUADRUPED_LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
 """Leg order: left front, right front, left hind, right hind."""
 _ROOT = "trunk"
+
+
+def box_trunk(body: Any, fragment: MjcfFragment, root: str = _ROOT) -> ET.Element:
+    """A box trunk on a free joint at standing height, with an IMU (gyro, accelerometer).
+
+    Args:
+        body: A quadruped spec: its ``units``, ``standing_height``, ``body_length``,
+            ``body_width``, ``trunk_height``, ``trunk_mass`` and ``leg_radius``.
+        fragment: Receives the IMU's sensors ``{root}_gyro`` and ``{root}_accel``.
+        root: The trunk's name.
+    """
+    u = body.units
+    trunk = element("body", name=root, pos=(0.0, 0.0, u.len(body.standing_height)))
+    trunk.append(element("freejoint", name=f"{root}_root"))
+    trunk.append(robot_geom(
+        f"{root}_geom", type="box", mass=u.kg(body.trunk_mass),
+        size=u.lens((body.body_length / 2, body.body_width / 2, body.trunk_height / 2)),
+        rgba="0.35 0.4 0.5 1"))
+    trunk.append(element("site", name=f"{root}_imu", size=(u.len(body.leg_radius),)))
+    fragment.sensors += [element("gyro", name=f"{root}_gyro", site=f"{root}_imu"),
+                         element("accelerometer", name=f"{root}_accel", site=f"{root}_imu")]
+    return trunk
 
 
 @dataclass(frozen=True)
@@ -102,17 +126,8 @@ class QuadrupedSpec(LeggedBody):
 
     def build_mjcf(self) -> MjcfFragment:
         """The trunk standing at the origin, its four legs, servos, touch sensors and IMU."""
-        u, fragment = self.units, MjcfFragment()
-        trunk = element("body", name=_ROOT, pos=(0.0, 0.0, u.len(self.standing_height)))
-        trunk.append(element("freejoint", name=f"{_ROOT}_root"))
-        trunk.append(robot_geom(
-            f"{_ROOT}_geom", type="box", mass=u.kg(self.trunk_mass),
-            size=u.lens((self.body_length / 2, self.body_width / 2, self.trunk_height / 2)),
-            rgba="0.35 0.4 0.5 1"))
-        trunk.append(element("site", name=f"{_ROOT}_imu", size=(u.len(self.leg_radius),)))
-        fragment.sensors += [element("gyro", name=f"{_ROOT}_gyro", site=f"{_ROOT}_imu"),
-                             element("accelerometer", name=f"{_ROOT}_accel",
-                                     site=f"{_ROOT}_imu")]
+        fragment = MjcfFragment()
+        trunk = box_trunk(self, fragment)
         for leg in QUADRUPED_LEGS:
             x = self.body_length / 2 * (1.0 if leg[1] == "F" else -1.0)
             y = self.body_width / 2 * (1.0 if leg[0] == "L" else -1.0)

@@ -24,13 +24,13 @@ from locomotor.bodies.limbs import (
     foot,
     hinge,
     integrating_servo,
-    robot_geom,
     segment,
     servo_hinge,
     zigzag_leg,
     zigzag_standing_height,
 )
 from locomotor.bodies.mjcf import SI, MjcfFragment, Units, element
+from locomotor.bodies.quadruped import box_trunk
 from locomotor.parameters import check_fields, param
 
 RUNNING_LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
@@ -130,16 +130,7 @@ class RunningQuadrupedSpec(LeggedBody):
     def build_mjcf(self) -> MjcfFragment:
         """The trunk standing at the origin, its legs, servos, sensors and cameras."""
         u, fragment = self.units, MjcfFragment()
-        trunk = element("body", name=_ROOT, pos=(0.0, 0.0, u.len(self.standing_height)))
-        trunk.append(element("freejoint", name=f"{_ROOT}_root"))
-        trunk.append(robot_geom(
-            f"{_ROOT}_geom", type="box", mass=u.kg(self.trunk_mass),
-            size=u.lens((self.body_length / 2, self.body_width / 2, self.trunk_height / 2)),
-            rgba="0.35 0.4 0.5 1"))
-        trunk.append(element("site", name=f"{_ROOT}_imu", size=(u.len(self.leg_radius),)))
-        fragment.sensors += [element("gyro", name=f"{_ROOT}_gyro", site=f"{_ROOT}_imu"),
-                             element("accelerometer", name=f"{_ROOT}_accel",
-                                     site=f"{_ROOT}_imu")]
+        trunk = box_trunk(self, fragment, _ROOT)
         # The eye at the trunk's nose looks along +x (MuJoCo cameras look down their -z):
         # image x to the robot's right (-y), image y up (+z).
         nose = (self.body_length / 2 + 0.01, 0.0, self.trunk_height / 2)
