@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -274,4 +275,12 @@ class UnevenWorld:
         return fragment
 
 
-World = FlatWorld | StepWorld | StairsWorld | UnevenWorld
+class World(Protocol):
+    """What a world is to the model builder: anything that writes its MJCF in given units.
+
+    The worlds here, :class:`~locomotor.worlds.blocks.BlockTerrain` (the hopper's blocks)
+    and :class:`~locomotor.worlds.arena.BinArena` (the bin arena) are worlds.
+    """
+
+    def build(self, units: Units = SI) -> MjcfFragment:
+        """MJCF of this world, written in ``units``."""
