@@ -6,6 +6,7 @@ import argparse
 import json
 import os
 import sys
+import time
 import traceback
 import typing
 from pathlib import Path
@@ -75,6 +76,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--video-full", action="store_true",
                      help="--video with shadows and reflections (about 5x slower to render)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--report", action="store_true",
+                     help="also write report.html (the config, metrics, plots and video on "
+                          "one page) and provenance.json (code version, machine, date, wall "
+                          "time)")
     show = commands.add_parser(
         "show", help="print an experiment's default config: every key (as --set takes it), "
                      "its value, unit and range, and what it is")
@@ -84,8 +89,10 @@ def _parser() -> argparse.ArgumentParser:
                       help="the metrics it measures instead: key, unit, better direction "
                            "and what it is (what a study's objectives name)")
     from locomotor.optimize.command import add_parser
+    from locomotor.reproduce.command import add_parser as add_reproduce_parser
 
     add_parser(commands)
+    add_reproduce_parser(commands)
     return parser
 
 
@@ -155,6 +162,40 @@ def _stopped(experiment_id: str, error: Exception, folder: Path | None) -> int:
     return _run_failed(experiment_id, error, folder)  # any other failure: one line
 
 
+def _now() -> str:
+    from locomotor.reproduce.provenance import now
+
+    return now()
+
+
+def argv_line(args: argparse.Namespace) -> str:
+    """The ``locomotor run`` command line of ``args``, as typed."""
+    import shlex
+
+    parts = ["locomotor", "run", args.id]
+    if args.out is not None:
+        parts += ["--out", str(args.out)]
+    if args.seed is not None:
+        parts += ["--seed", str(args.seed)]
+    if args.config is not None:
+        parts += ["--config", str(args.config)]
+    parts += [flag for flag, on in (("--video", args.video), ("--video-full", args.video_full))
+              if on]
+    for setting in args.overrides:
+        parts += ["--set", setting]
+    return shlex.join(parts)
+
+
+def _write_report(experiment_id: str, out_dir: Path, command: str, started: str,
+                  wall_seconds: float, status: int) -> None:
+    """``provenance.json`` and ``report.html`` of a finished run (``--report``)."""
+    from locomotor.reproduce.pages import write_run_page
+    from locomotor.reproduce.provenance import write_provenance
+
+    write_provenance(out_dir, experiment_id, command, started, wall_seconds, status)
+    write_run_page(out_dir)
+
+
 def _check_seed(seed: int) -> None:
     if seed < 0:
         raise ConfigError(f"--seed {seed}: expected an integer >= 0 (the seed of every "
@@ -200,6 +241,10 @@ def _main(argv: list[str] | None) -> int:
         from locomotor.optimize import command
 
         return command.main(args)
+    if args.command == "reproduce":
+        from locomotor.reproduce import command as reproduce
+
+        return reproduce.main(args)
     if args.command == "list":  # from the registry's records: no experiment is imported
         for experiment_id, spec in specs().items():
             print(f"{experiment_id:24s} {spec.description}")
@@ -241,6 +286,7 @@ def _run(experiment: Experiment, args: argparse.Namespace) -> int:
     from locomotor.sim.loop import keep_on_interrupt
 
     out_dir = args.out if args.out is not None else Path("runs") / experiment.id
+    started, clock = _now(), time.monotonic()
     try:
         config, seed = experiment.default_config, None
         if args.config is not None:
@@ -275,6 +321,10 @@ def _run(experiment: Experiment, args: argparse.Namespace) -> int:
             return _stopped(experiment.id, error, watch.folder)
     if stop.time is not None:
         return _interrupted(experiment.id, stop.time, out_dir, measured=True)
+    status = EXIT_UNSTABLE if metrics.get("unstable") else EXIT_OK
+    if args.report:
+        _write_report(experiment.id, out_dir, argv_line(args), started,
+                      time.monotonic() - clock, status)
     if metrics.get("unstable"):
         return _unstable(metrics["unstable"], out_dir)
     summary = {k: v for k, v in metrics.items()

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 _NAME = r"[A-Za-z_][A-Za-z0-9_]*"
 _ENTRY_POINT = re.compile(rf"{_NAME}(\.{_NAME})*:{_NAME}(\.{_NAME})*")
 
-DEFAULT_OUTPUTS = ("config.json", "metrics.json")
-"""What every run writes: its resolved config and its metrics."""
+DEFAULT_OUTPUTS = ("config.json", "metrics.json", "provenance.json", "report.html")
+"""What every run writes: its resolved config and its metrics; with ``--report``, where it
+came from and its page."""
 
 
 @dataclass(frozen=True)
