@@ -135,6 +135,16 @@ def main(args: argparse.Namespace) -> int:
     return EXIT_DEVIATES if args.strict and deviating else EXIT_OK
 
 
+def _ours_text(row, format_value) -> str:
+    """Our value as the tables write it: with its unit, and an ordering's other value."""
+    if row.ours is None:
+        return ""
+    text = f"{format_value(row.ours)} {row.claim.unit}".strip()
+    if row.other is not None:
+        text += f" (against {format_value(row.other)})"
+    return text
+
+
 def _command_text(args: argparse.Namespace) -> str:
     parts = ["locomotor reproduce", args.paper]
     if args.quick:
@@ -201,8 +211,7 @@ def write_report(out: Path, tables: list[PaperClaims], made: dict, quick: bool,
                       "paper_value": r.claim.paper_value, "run": r.claim.run,
                       "metric": r.claim.metric, "unit": r.claim.unit, "ours": r.ours,
                       "other": r.other,
-                      "ours_text": ("" if r.ours is None else
-                                    f"{format_value(r.ours)} {r.claim.unit}".strip()),
+                      "ours_text": _ours_text(r, format_value),
                       "rule": r.claim.rule.describe() if r.claim.rule else "",
                       "verdict": r.verdict, "reason": r.reason} for r in rows],
             "runs": {name: {k: v for k, v in run.items() if k != "provenance"}

@@ -21,11 +21,14 @@ def _cell(text: Any) -> str:
 def render(results: dict[str, Any]) -> str:
     """The block, markers included: one table per paper, then how it was made."""
     code = results.get("code", {})
-    commit = code.get("commit") or f"locomotor {code.get('version')}"
+    commit = code.get("commit")
+    version = f"commit {commit[:10]}" if commit else f"locomotor {code.get('version')}"
+    if code.get("edited"):
+        version += " with local edits"
     lines = [BEGIN, "",
-             f"{results['mode_text']} Made by `{results['command']}` at commit "
-             f"{str(commit)[:10]} on {results['generated'][:10]}; the report's pages show "
-             "each run's plots, video and provenance.", ""]
+             f"{results['mode_text']} Made by `{results['command']}` at {version} on "
+             f"{results['generated'][:10]}; the report's pages show each run's plots, video "
+             "and provenance.", ""]
     for paper in results["papers"]:
         verdicts = [row["verdict"] for row in paper["rows"]]
         lines += [f"**{paper['title']}** ({paper['citation']}): "
