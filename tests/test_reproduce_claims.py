@@ -140,12 +140,25 @@ def test_reproduce_all_lists_every_row_of_every_paper(capsys):
     (["reproduce", "nature-2031"], "paper 'nature-2031': not known; expected one of"),
     (["reproduce", "walknet", "--out", "FILE"], "is a file; expected a folder"),
     (["reproduce", "missing.toml"], "missing.toml: cannot be read"),
+    (["reproduce", "walknet", "--readme", "FILE"], "FILE: expected one line '<!-- reproduce"),
 ])
 def test_bad_input_is_one_line_and_status_2(tmp_path, capsys, monkeypatch, argv, words):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "FILE").write_text("x")
     argv = [str(tmp_path / a) if a in ("FILE", "missing.toml") else a for a in argv]
+    argv = argv if "--readme" not in argv else [*argv, "--out", str(tmp_path / "reports")]
     assert main(argv) == 2
     error = capsys.readouterr().err
     assert words in error and error.count("\n") == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["FILE"]  # nothing written
+
+
+def test_the_readme_block_is_replaced_between_its_markers_only():
+    from locomotor.reproduce.markdown import BEGIN, END, block_of, replace_block
+
+    text = f"intro\n{BEGIN}\nold\n{END}\nafter\n"
+    new = f"{BEGIN}\nnew\n{END}"
+    assert replace_block(text, new) == f"intro\n{new}\nafter\n"
+    assert block_of(replace_block(text, new)) == new
+    with pytest.raises(ValueError, match="expected one line"):
+        replace_block("no markers", new)
