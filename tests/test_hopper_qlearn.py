@@ -19,6 +19,7 @@ from locomotor.experiments.config import ConfigError
 from locomotor.experiments.hopper_qlearn import HopperQLearnConfig
 from locomotor.experiments.hopper_replay import HopperReplayConfig
 from locomotor.experiments.registry import RunOptions, specs
+from locomotor.experiments.spec import REPORT_OUTPUTS
 from locomotor.learn.hop_campaign import run_hop_campaign
 from locomotor.learn.hop_trial import DEFAULT_FREQUENCIES
 from locomotor.learn.trial_log import read_log
@@ -96,7 +97,7 @@ def test_the_run_writes_its_outputs_and_a_rerun_resumes(tmp_path):
     out = tmp_path / "ql"
     first = hopper_qlearn.run(SMALL, RunOptions(out_dir=out, progress=False))
     written = sorted(p.name for p in out.iterdir())
-    assert written == sorted(specs()["hopper-qlearn-v1"].outputs)
+    assert written == sorted(set(specs()["hopper-qlearn-v1"].outputs) - set(REPORT_OUTPUTS))
     assert len(first["steps_per_trial"]) == 6 and first["fixed_best_steps"] < 12
     more = hopper_qlearn.run(replace(SMALL, trials=9), RunOptions(out_dir=out, progress=False))
     assert more["steps_per_trial"][:6] == first["steps_per_trial"]

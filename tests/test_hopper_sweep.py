@@ -14,6 +14,7 @@ from locomotor.experiments import hopper_sweep
 from locomotor.experiments.config import ConfigError, apply_overrides
 from locomotor.experiments.hopper_sweep import HopperSweepConfig, HopperSweepMetrics
 from locomotor.experiments.registry import get, specs
+from locomotor.experiments.spec import REPORT_OUTPUTS
 from support.metric_keys import undeclared
 
 # Backward at one stride (2.35 Hz) and forward at one stride (3.1 Hz); 37.5 s hold 50 hops
@@ -104,7 +105,7 @@ def test_a_bad_value_from_the_command_line_and_a_config_changed_around_its_check
 def test_report_writes_every_declared_output_and_only_declared_keys(band, tmp_path):
     metrics = hopper_sweep.report(band, tmp_path / "run")
     written = sorted(path.name for path in (tmp_path / "run").iterdir())
-    assert written == sorted(specs()["hopper-sweep-v1"].outputs)
+    assert written == sorted(set(specs()["hopper-sweep-v1"].outputs) - set(REPORT_OUTPUTS))
     for name in ("bifurcation.png", "timeseries.png"):
         assert (tmp_path / "run" / name).stat().st_size > 10_000
     on_disk = json.loads((tmp_path / "run" / "metrics.json").read_text())

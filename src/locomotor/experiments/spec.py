@@ -16,9 +16,12 @@ from dataclasses import dataclass
 _NAME = r"[A-Za-z_][A-Za-z0-9_]*"
 _ENTRY_POINT = re.compile(rf"{_NAME}(\.{_NAME})*:{_NAME}(\.{_NAME})*")
 
-DEFAULT_OUTPUTS = ("config.json", "metrics.json", "provenance.json", "report.html")
-"""What every run writes: its resolved config and its metrics; with ``--report``, where it
-came from and its page."""
+REPORT_OUTPUTS = ("provenance.json", "report.html")
+"""What ``locomotor run ... --report`` adds to any run: where it came from and its page."""
+
+DEFAULT_OUTPUTS = ("config.json", "metrics.json", *REPORT_OUTPUTS)
+"""What every run writes: its resolved config and its metrics (and :data:`REPORT_OUTPUTS`
+with ``--report``)."""
 
 
 @dataclass(frozen=True)
