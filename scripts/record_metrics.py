@@ -51,6 +51,7 @@ TIMING_KEYS = frozenset({
 # Per experiment, the ``--set`` overrides of the short mode: the default config with its
 # durations and counts cut so that the run takes seconds. Everything else stays default.
 SHORT_OVERRIDES: dict[str, tuple[str, ...]] = {
+    "cat-grounds-v1": ("duration=1.5", "warmup_s=0.5", "record_dt=0.02"),
     "cat-walk-v1": ("duration=2", "warmup_s=0.5"),
     "climb-learn-v1": ("trials=1", "max_events=3", "attempt_cycles=2", "memory_epochs=20"),
     "climb-stairs-v1": ("memory=builtin:0.9mm", "trials=1", "attempt_cycles=2"),

@@ -179,8 +179,9 @@ def test_a_body_whose_names_collide_or_are_missing_is_refused():
         build_body_model(_renamed(legs=()))
     with pytest.raises(ValueError, match="the model has no geom named 'LF_toe'"):
         build_body_model(_renamed(legs=(replace(legs[0], foot_geom="LF_toe"),)))
-    with pytest.raises(ValueError, match="foot geom 'LF_shank_geom': expected a sphere"):
-        build_body_model(_renamed(legs=(replace(legs[0], foot_geom="LF_shank_geom"),)))
+    with pytest.raises(ValueError, match="foot geom 'trunk_geom': expected a sphere or a "
+                       "capsule"):
+        build_body_model(_renamed(legs=(replace(legs[0], foot_geom="trunk_geom"),)))
     with pytest.raises(ValueError, match="root_joints = \\('LF_hip',\\): expected one free"):
         build_body_model(_renamed(roots=("LF_hip",)))
     with pytest.raises(ValueError, match="load_joint .* expected one on every leg or on none"):

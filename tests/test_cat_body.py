@@ -18,6 +18,7 @@ from locomotor.bodies.cat import (
     CatSegment,
     cat,
     standing_excitation,
+    standing_loads,
 )
 from locomotor.sim.model import build_body_model
 from locomotor.worlds.terrain import FlatWorld
@@ -192,6 +193,54 @@ def test_the_standing_excitation_holds_the_cat_and_none_lets_it_sag(built):
     assert drop > 0.15 or tilt > 10.0, (drop, tilt)
 
 
+def _touch_forces(built, seconds: float, push_nm: float = 0.0) -> tuple[np.ndarray, float]:
+    """The feet's touch forces after standing ``seconds`` on the standing excitation, and
+    the largest roll (deg) while a roll torque ``push_nm`` acts on the trunk."""
+    model, data = built.model, mujoco.MjData(built.model)
+    data.ctrl[built.index.actuator] = standing_excitation(built.body)
+    trunk = _id(model, mujoco.mjtObj.mjOBJ_BODY, built.body.root_body)
+    worst = 0.0
+    for step in range(round(seconds / model.opt.timestep)):
+        data.xfrc_applied[trunk, 3] = push_nm if step * model.opt.timestep > 0.3 else 0.0
+        mujoco.mj_step(model, data)
+        worst = max(worst, abs(_roll_pitch_deg(data.qpos[3:7])[0]))
+    return data.sensordata[built.index.foot_touch].copy(), worst
+
+
+@pytest.fixture(scope="module")
+def on_points():
+    return build_body_model(dataclasses.replace(cat(), paw_width=0.0), FlatWorld())
+
+
+def test_the_standing_loads_are_what_the_feet_carry_standing(built, on_points):
+    for body in (built, on_points):
+        loads = standing_loads(body.body)
+        assert loads.sum() == pytest.approx(body.weight, rel=1e-9)
+        assert loads[0] == loads[1] and loads[2] == loads[3]  # left and right alike
+        touch, _ = _touch_forces(body, 0.3)
+        # Every contact of a foot, a paw's too, lies inside its touch site.
+        assert touch.sum() == pytest.approx(body.weight, rel=0.03)
+        assert np.allclose(touch, loads, rtol=0.1), (touch, loads)
+
+
+def test_a_paw_is_a_capsule_across_the_body_that_bears_a_roll_moment(built, on_points):
+    assert cat().paw_width == pytest.approx(0.02)
+    model = built.model
+    geom = _id(model, mujoco.mjtObj.mjOBJ_GEOM, "LF_foot_geom")
+    assert model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CAPSULE
+    assert model.geom_size[geom, 1] == pytest.approx(0.01)  # half the width
+    axis = model.geom_quat[geom]
+    # The capsule's axis (its local z) lies along the body's y.
+    rotated = np.zeros(3)
+    mujoco.mju_rotVecQuat(rotated, np.array([0.0, 0.0, 1.0]), axis)
+    assert abs(rotated[1]) == pytest.approx(1.0)
+    # Pushed by the same roll torque, the cat on paws rolls less than on point feet.
+    _, points_roll = _touch_forces(on_points, 1.0, push_nm=0.3)
+    _, paws_roll = _touch_forces(built, 1.0, push_nm=0.3)
+    assert paws_roll < 0.7 * points_roll, (paws_roll, points_roll)
+    assert int(on_points.model.geom_type[geom]) == mujoco.mjtGeom.mjGEOM_SPHERE
+
+
 def test_bad_segment_and_muscle_values_are_refused_naming_the_field():
     spec = cat()
     thigh = spec.segment("thigh")
@@ -208,6 +257,8 @@ def test_bad_segment_and_muscle_values_are_refused_naming_the_field():
         CatMuscle("IP", 95.0, 0.064, ("hip",), (0.01, 0.02))
     with pytest.raises(ValueError, match=r"CatSpec\.body_length = -0\.2"):
         dataclasses.replace(spec, body_length=-0.2)
+    with pytest.raises(ValueError, match=r"CatSpec\.paw_width = -0\.01"):
+        dataclasses.replace(spec, paw_width=-0.01)
     with pytest.raises(ValueError, match="cocontraction"):
         standing_excitation(spec, 1.5)
     # A rest length too short for the joints' ranges would map onto negative lengths.

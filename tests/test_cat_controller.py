@@ -14,6 +14,7 @@ from locomotor.control.cat_params import (
     PF_NEURONS,
     CatMotorParams,
     CatPatternParams,
+    CatRhythmParams,
     CatSpinalParams,
     load_params,
     params_to_dict,
@@ -150,6 +151,38 @@ def test_a_swing_ends_on_ground_force_or_hip_position_after_its_shortest_swing()
     assert kernel.swing.tolist() == [0, 0, 0, 0]  # RF reached its touch-down angle
 
 
+def test_a_landing_ends_a_swing_only_with_the_leg_protracted_far_enough():
+    params = CatSpinalParams(rhythm=CatRhythmParams(landing_rad=0.1, touchdown_rad=0.5))
+    kernel = Kernel()
+    kernel.controller = _controller(params=params)
+    c = kernel.controller
+    kernel.state, kernel.swing, kernel.phase_time = c.state, c.swing, c.phase_time
+    kernel.swing[:] = (1, 1, 0, 0)
+    kernel.phase_time[:2] = 1.0
+    kernel.step([0.0, 0.0, 1.0, 1.0], rg=_flexor_ahead(0))  # both feet lift
+    # Both land; LF is protracted 0.05 rad (stubbing), RF 0.15 rad.
+    kernel.step([1.0, 1.0, 1.0, 1.0], [0.05, 0.15, 0.0, 0.0], rg=_flexor_ahead(0))
+    assert kernel.swing.tolist() == [1, 0, 0, 0]
+
+
+def test_a_swing_that_neither_lands_nor_reaches_its_angle_ends_after_the_longest():
+    params = CatSpinalParams(rhythm=CatRhythmParams(min_swing_s=0.1, max_swing_s=0.3))
+    controller = _controller(params=params)
+    controller.swing[:] = (1, 0, 0, 0)
+    controller.pf[:] = 1.0
+    steps = 0
+    while controller.swing[0] == 1:
+        # The foot stays in the air and the hip where it is.
+        controller.kernel_step(0.005, np.array([0.0, 1.0, 1.0, 1.0]), np.zeros(4),
+                               np.zeros(4), np.full(len(MUSCLES), 0.8),
+                               np.zeros(len(MUSCLES)))
+        steps += 1
+        assert steps < 100
+    assert steps == 60  # 0.3 s of 5 ms steps
+    with pytest.raises(ValueError, match="max_swing_s = 0.05: expected >= min_swing_s"):
+        CatRhythmParams(min_swing_s=0.1, max_swing_s=0.05)
+
+
 def test_the_swing_equations_are_those_of_the_paper():
     motor = CatMotorParams(s0_IP=0.1, gy_IP=0.6, gl_IP=0.5, loff_IP=0.8, s0_EF=0.3,
                            gy_EF=0.4, gl_EF=1.0, loff_EF=0.9, s0_BFP=0.05, gy_BFP=0.5,
@@ -186,6 +219,51 @@ def test_stance_is_force_feedback_about_the_standing_load():
     # More load, more extensor: positive force feedback.
     kernel.step(np.array([1.0, 1.0, 2.0, 0.5]), rg=np.zeros((8, 2)))
     assert kernel.excitation[va] > 0.3 + 0.05 + 0.3 * 0.5
+
+
+def test_in_stance_the_hip_and_shoulder_flexors_have_their_own_stretch_gain():
+    # Every muscle 0.05 above its standing length (0.85 against 0.8), all legs in stance.
+    for flexor_gain in (0.0, 1.0):
+        kernel = Kernel(CatMotorParams(glpst=2.0, glpst_flexor=flexor_gain), standing=0.3)
+        kernel.step(np.ones(4), rg=np.zeros((8, 2)))
+        for leg in LEGS:
+            extensor, flexor = ("BFA", "IP") if leg[1] == "H" else ("SE", "SF")
+            assert kernel.excitation[MUSCLES.index(f"{leg}_{extensor}")] == \
+                pytest.approx(0.3 + 2.0 * 0.05)
+            assert kernel.excitation[MUSCLES.index(f"{leg}_{flexor}")] == \
+                pytest.approx(0.3 + flexor_gain * 0.05)
+
+
+def _first_stance_step(gyro: tuple[float, float, float], **motor) -> np.ndarray:
+    """The excitations of the first step after settling (every leg still in stance)."""
+    controller = _controller(params=CatSpinalParams(motor=CatMotorParams(**motor)),
+                             gyro_index=4)
+    controller.reset(np.random.default_rng(0))
+    obs = Observation(12, 4, 10, len(MUSCLES))
+    obs.foot_force[:] = 7.5
+    obs.muscle_length[:] = 0.8
+    obs.sensors[4:7] = gyro
+    for _ in range(int(round(controller.params.rhythm.settle_s / 0.005)) + 1):
+        controller.step(obs, 0.005)
+    assert not controller.swing.any()
+    return controller.excitation.copy()
+
+
+def test_the_postural_reflex_answers_the_trunks_tilt_rates():
+    still = _first_stance_step((0.0, 0.0, 0.0), gpost_roll_rate=0.5, gpost_pitch_rate=0.4)
+    rolling = _first_stance_step((0.2, 0.0, 0.0), gpost_roll_rate=0.5, gpost_pitch_rate=0.4)
+    pitching = _first_stance_step((0.0, 0.1, 0.0), gpost_roll_rate=0.5, gpost_pitch_rate=0.4)
+    for leg in LEGS:
+        extensor, flexor = ("VA", "TA") if leg[1] == "H" else ("EE", "EF")
+        e, f = MUSCLES.index(f"{leg}_{extensor}"), MUSCLES.index(f"{leg}_{flexor}")
+        # Rolling to the right (about +x): the right legs' support extensors more, the
+        # left legs' less; their flexors the other way.
+        side = 1.0 if leg[0] == "R" else -1.0
+        assert rolling[e] - still[e] == pytest.approx(side * 0.5 * 0.2)
+        assert rolling[f] - still[f] == pytest.approx(-side * 0.5 * 0.2)
+        # Pitching nose down (about +y): the fore legs' more, the hind legs' less.
+        girdle = 1.0 if leg[1] == "F" else -1.0
+        assert pitching[e] - still[e] == pytest.approx(girdle * 0.4 * 0.1)
 
 
 def test_the_ct_offsets_act_only_in_swing():
@@ -248,7 +326,7 @@ def _controller(**kw) -> CatSpinalController:
     defaults = dict(params=CatSpinalParams(), leg_names=LEGS, muscles=MUSCLES,
                     proximal_joint=np.array([0, 3, 6, 9]), protraction_sign=np.ones(4),
                     standing=np.full(len(MUSCLES), 0.25),
-                    rest_length=np.full(len(MUSCLES), 0.8), quarter_weight=7.5,
+                    rest_length=np.full(len(MUSCLES), 0.8), standing_load=7.5,
                     optimal_length=np.full(len(MUSCLES), 0.03))
     return CatSpinalController(**(defaults | kw))
 

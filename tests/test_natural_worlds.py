@@ -298,8 +298,8 @@ def test_grass_in_the_model_in_millimetres():
     np.testing.assert_allclose(model.hfield_size[0], [1000 * (world.length + world.flat_run) / 2,
                                                      1000 * world.width / 2, 5.0, 20.0])
     grass = model.geom("grass")
-    np.testing.assert_allclose(grass.solref, [0.02, 1.0])
-    np.testing.assert_allclose(grass.solimp, [0.3, 0.9, 5.0, 0.5, 2.0])
+    np.testing.assert_allclose(grass.solref, [0.004, 1.0])
+    np.testing.assert_allclose(grass.solimp, [0.5, 0.99, 0.5, 0.5, 2.0])
     assert grass.priority == 1 and model.geom("floor").priority == 1
     x, y = world.grid()
     heights = world.heights()
@@ -310,9 +310,9 @@ def test_grass_in_the_model_in_millimetres():
 
 def test_resting_sink_of_a_stiff_impedance_by_hand():
     # Impedance at its deepest from the first 1 um on: (1 - d) g tc^2 zeta^2.
-    world = GrassWorld(impedance_width=1e-6, timeconst=0.03, dampratio=1.2)
+    world = GrassWorld(impedance_width=1e-6, timeconst=0.03, dampratio=1.2, impedance_deep=0.9)
     assert world.resting_sink() == pytest.approx(0.1 * G * (0.03 * 1.2) ** 2, rel=1e-9)
-    assert GrassWorld().resting_sink() == pytest.approx(2.70e-3, abs=0.01e-3)
+    assert GrassWorld().resting_sink() == pytest.approx(0.165e-3, abs=0.005e-3)
 
 
 def _resting_sink(world, x: float, y: float = 0.0, radius: float = 0.01) -> tuple[float, object]:
@@ -329,13 +329,13 @@ def test_ball_sinks_into_grass_more_than_into_plain_ground():
     on_grass, data = _resting_sink(grass, 0.0)
     on_plain, _ = _resting_sink(FlatWorld(), 0.0)
     # The grass's contact parameters, not averaged with the ball's (contact priority).
-    np.testing.assert_allclose(data.contact.solref, np.tile([0.02, 1.0], (data.ncon, 1)))
+    np.testing.assert_allclose(data.contact.solref, np.tile([0.004, 1.0], (data.ncon, 1)))
     assert on_plain < 1e-5
     # The field touches the ball at several points (6 on a grid point), which share its
-    # weight: it sinks less than on one contact, but still millimetres.
-    assert 0.5 * grass.resting_sink() < on_grass < grass.resting_sink()
-    assert on_grass > 1e-3
-    assert on_grass > 100 * on_plain
+    # weight: it sinks less than on one contact, but several times as far as on plain
+    # ground.
+    assert 0.2 * grass.resting_sink() < on_grass < grass.resting_sink()
+    assert on_grass > 4 * on_plain
     # Off the patch, on the soft floor below it: one contact, the sink worked out by hand.
     on_floor, _ = _resting_sink(grass, 1.0, y=grass.width)
     assert on_floor - 0.02 == pytest.approx(grass.resting_sink(), rel=1e-3)
@@ -397,3 +397,33 @@ def test_grass_without_a_ramp_starts_its_bumps_at_once():
     heights = world.heights()
     assert np.all(heights[:, x < world.flat_run] == 0.0)
     assert np.mean(heights[:, x >= world.flat_run] > 0) > 0.99
+
+
+
+def _pressed_sink(world, force_n: float, x: float = 1.0, radius: float = 0.006) -> float:
+    """How deep (m) a 6 mm foot (on a 200 g leg) pressed down by ``force_n`` sinks at most
+    into ``world`` below the ground's surface beneath it."""
+    ground = _ray_down(_model(world), x, 0.0, start=0.1)
+    model = _model(world, _solid("sphere", (x, 0.0, ground + radius + 0.001), (radius,),
+                                 mass=0.2))
+    data = mujoco.MjData(model)
+    lowest = np.inf
+    for _ in range(round(0.5 / model.opt.timestep)):
+        data.xfrc_applied[1, 2] = -force_n
+        mujoco.mj_step(model, data)
+        lowest = min(lowest, data.qpos[2] - radius)
+    return ground - lowest
+
+
+def test_a_foot_pressed_hard_into_the_grass_stays_above_its_own_radius():
+    # A leg's muscles can press a foot with several times its share of the weight. A foot
+    # that sinks past its radius into a height field is caught by the cells' side walls.
+    grass = GrassWorld(**SMALL_GRASS)
+    pressed = _pressed_sink(grass, 30.0)
+    assert 0.0 < pressed < 0.6 * 0.006, pressed
+    # Softer than plain ground under the press too.
+    assert pressed > 1.5 * _pressed_sink(FlatWorld(), 30.0)
+    # A softer contact (the grass of an earlier version) lets it sink past its radius.
+    soft = GrassWorld(timeconst=0.02, impedance_touch=0.3, impedance_deep=0.9,
+                      impedance_width=0.005, **SMALL_GRASS)
+    assert _pressed_sink(soft, 30.0) > 0.006

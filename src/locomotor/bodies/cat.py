@@ -244,6 +244,9 @@ class CatSpec(LeggedBody):
         joints: The leg hinges, :data:`FORE_JOINTS` then :data:`HIND_JOINTS`.
         muscle_types: The muscles, :data:`HIND_MUSCLES` and :data:`FORE_MUSCLES`, any order.
         foot_radius: Foot sphere radius, m.
+        paw_width: The paw's width across the body, m: the foot is a capsule of this
+            length between its caps' centres (0: a sphere). The legs have no ab- or
+            adduction, so a paw's width is what lets one foot bear a roll moment.
         friction: Foot sliding friction.
         units: Model units.
         physics_dt: Recommended physics step, s.
@@ -269,6 +272,7 @@ class CatSpec(LeggedBody):
     joints: tuple[CatJoint, ...]
     muscle_types: tuple[CatMuscle, ...]
     foot_radius: float = param(unit="m", low=0.0, low_open=True)
+    paw_width: float = param(0.0, unit="m", low=0.0, high=0.1)
     friction: float = param(1.0, low=0.0, low_open=True)
     units: Units = SI
     physics_dt: float = param(1e-3, unit="s", low=0.0, low_open=True)
@@ -473,7 +477,8 @@ class CatSpec(LeggedBody):
                                  fromto=(*u.lens(pos), *u.lens(toe)),
                                  size=(u.len(digits.radius),), mass=u.kg(digits.mass),
                                  rgba="0.5 0.5 0.55 1"))
-        geom, site, touch = foot(u, leg, toe, self.foot_radius, self.friction)
+        geom, site, touch = foot(u, leg, toe, self.foot_radius, self.friction,
+                                   self.paw_width)
         parent.extend((geom, site))
         fragment.sensors.append(touch)
         return first
@@ -552,7 +557,13 @@ def cat() -> CatSpec:
         ),
         muscle_types=_muscles(),
         foot_radius=cat_data.FOOT_RADIUS,
+        paw_width=PAW_WIDTH,
     )
+
+
+PAW_WIDTH = 0.02
+"""The cat's paw: 20 mm between its capsule's caps' centres, 32 mm across with the 6 mm
+radius (our choice: about a cat's paw, which we found no measurement of to cite)."""
 
 
 CAT_PRESETS = {"cat": cat}
@@ -609,15 +620,24 @@ def standing_excitation(spec: CatSpec, cocontraction: float = STANDING_COCONTRAC
     return excitation
 
 
-def _standing_torques(spec: CatSpec, model: mujoco.MjModel, data: mujoco.MjData,
-                      weight: float) -> np.ndarray:
-    """The generalised forces the muscles must give standing: gravity less the feet's loads.
+def standing_loads(spec: CatSpec) -> np.ndarray:
+    """Each foot's share of the weight standing, N, leg order.
 
-    ``weight`` in model units; the result is per degree of freedom, model units.
+    As :func:`standing_excitation` shares it: the fore and hind pairs by the centre of mass
+    between them.
     """
+    from locomotor.sim.model import build_body_model  # sim imports bodies: import late
+
+    built = build_body_model(spec)
+    data = mujoco.MjData(built.model)
+    shares = _foot_shares(spec, built.model, data)
+    return shares * built.weight
+
+
+def _foot_shares(spec: CatSpec, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Each foot's share of the weight standing (qpos0), leg order; the shares sum to 1."""
     mujoco.mj_resetData(model, data)
     mujoco.mj_forward(model, data)
-    needed = data.qfrc_bias.copy()  # at rest: gravity alone
     feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in spec.end_effectors]
     x = data.geom_xpos[feet, 0]
     fore = np.array([leg[1] == "F" for leg in spec.leg_names])
@@ -625,12 +645,23 @@ def _standing_torques(spec: CatSpec, model: mujoco.MjModel, data: mujoco.MjData,
     # Moments about the centre of mass: the fore feet's share of the weight.
     fore_share = (data.subtree_com[root, 0] - x[~fore].mean()) / (x[fore].mean()
                                                                   - x[~fore].mean())
+    return np.where(fore, fore_share, 1.0 - fore_share) / 2  # two feet of a pair share it
+
+
+def _standing_torques(spec: CatSpec, model: mujoco.MjModel, data: mujoco.MjData,
+                      weight: float) -> np.ndarray:
+    """The generalised forces the muscles must give standing: gravity less the feet's loads.
+
+    ``weight`` in model units; the result is per degree of freedom, model units.
+    """
+    shares = _foot_shares(spec, model, data)
+    needed = data.qfrc_bias.copy()  # at rest: gravity alone
+    feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in spec.end_effectors]
     jac = np.zeros((3, model.nv))
-    for geom, front in zip(feet, fore, strict=True):
-        share = fore_share if front else 1.0 - fore_share
+    for geom, share in zip(feet, shares, strict=True):
         sole = data.geom_xpos[geom] - np.array([0.0, 0.0, model.geom_size[geom, 0]])
         mujoco.mj_jac(model, data, jac, None, sole, model.geom_bodyid[geom])
-        needed -= jac[2] * (share * weight / 2)  # two feet of a pair share it
+        needed -= jac[2] * (share * weight)
     return needed
 
 

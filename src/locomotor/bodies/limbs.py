@@ -106,16 +106,30 @@ def segment(units: Units, name: str, end: tuple[float, float, float], radius: fl
 
 
 def foot(units: Units, leg: str, pos: tuple[float, float, float], radius: float,
-         friction: float) -> tuple[ET.Element, ET.Element, ET.Element]:
+         friction: float, width: float = 0.0) -> tuple[ET.Element, ET.Element, ET.Element]:
     """A leg's foot: a massless sphere, a site around it and the site's touch sensor.
+
+    With ``width`` > 0 the foot is a paw: a capsule of that length (m, between its
+    caps' centres) across the body (along y), so that a single foot in stance can bear a
+    roll moment, and the site a box around it.
 
     Names: ``{leg}_foot_geom``, ``{leg}_foot``, ``{leg}_foot_touch``.
     """
-    geom = robot_geom(f"{leg}_foot_geom", type="sphere", pos=units.lens(pos),
-                      size=(units.len(radius),), mass=units.kg(0.0),
-                      friction=(friction, 0.005, 1e-4), rgba="0.15 0.15 0.15 1")
-    site = element("site", name=f"{leg}_foot", type="sphere", pos=units.lens(pos),
-                   size=(units.len(1.5 * radius),), group=str(HIDDEN_SITE_GROUP))
+    look = {"size": (units.len(radius),), "mass": units.kg(0.0),
+            "friction": (friction, 0.005, 1e-4), "rgba": "0.15 0.15 0.15 1"}
+    if width > 0.0:
+        x, y, z = pos
+        geom = robot_geom(f"{leg}_foot_geom", type="capsule",
+                          fromto=(*units.lens((x, y - width / 2, z)),
+                                  *units.lens((x, y + width / 2, z))), **look)
+        margin = 1.5 * radius
+        site = element("site", name=f"{leg}_foot", type="box", pos=units.lens(pos),
+                       size=units.lens((margin, width / 2 + margin, margin)),
+                       group=str(HIDDEN_SITE_GROUP))
+    else:
+        geom = robot_geom(f"{leg}_foot_geom", type="sphere", pos=units.lens(pos), **look)
+        site = element("site", name=f"{leg}_foot", type="sphere", pos=units.lens(pos),
+                       size=(units.len(1.5 * radius),), group=str(HIDDEN_SITE_GROUP))
     touch = element("touch", name=f"{leg}_foot_touch", site=f"{leg}_foot")
     return geom, site, touch
 

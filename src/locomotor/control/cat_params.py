@@ -16,7 +16,7 @@ Left and right legs share every parameter.
 
 A parameter file (:func:`load_params`) is JSON with the three groups as objects whose keys
 are exactly the fields of their class; :data:`BUILTIN_PARAMS` is the one shipped with the
-package, chosen from the NSGA-II study's Pareto front.
+package, the best walk of ``studies/cat-grounds-cma.toml`` (tuned on every ground at once).
 """
 
 from __future__ import annotations
@@ -67,16 +67,20 @@ class CatRhythmParams:
             the quarter-cycle lags of a walk).
         diagonal: Inhibition between the same half-centres of diagonal legs (negative:
             excitation, which locks a trot).
-        load_gain: Foot load (share of a quarter of the body weight) onto the extensor
+        load_gain: Foot load (share of its standing load) onto the extensor
             half-centre, and with the opposite sign onto the flexor: a loaded leg stays
             in stance.
         hip_gain: Retraction of the hip (shoulder) from rest, rad, onto the flexor, and
             with the opposite sign onto the extensor: a leg far back starts its swing.
         min_stance_s: Shortest stance: the flexor half-centre cannot end one sooner, s.
         min_swing_s: Shortest swing, s.
-        load_threshold: Foot load (share of a quarter of the body weight) that ends a swing.
+        max_swing_s: Longest swing: a swing that has neither landed nor reached
+            ``touchdown_rad`` ends after this, s.
+        load_threshold: Foot load (share of its standing load) that ends a swing.
         touchdown_rad: Protraction from rest at which a swing ends without ground contact.
-        max_liftoff_load: The most load (share of a quarter of the body weight) a leg may
+        landing_rad: The least protraction from rest at which a foot's landing ends a
+            swing (a foot that touches down further back, stubbing, swings on), rad.
+        max_liftoff_load: The most load (share of its standing load) a leg may
             still carry when it lifts off.
         lone_swing: Whether a leg lifts off only while all three others stand (a walk, one
             leg in the air at a time); otherwise only its two neighbours must stand.
@@ -98,8 +102,10 @@ class CatRhythmParams:
     hip_gain: float = _gain(1.0, -10.0, 10.0)
     min_stance_s: float = param(0.15, unit="s", low=0.0, high=2.0)
     min_swing_s: float = param(0.12, unit="s", low=0.0, high=2.0)
+    max_swing_s: float = param(10.0, unit="s", low=0.0, high=10.0, low_open=True)
     load_threshold: float = param(0.1, low=0.0, high=5.0)
     touchdown_rad: float = param(0.3, unit="rad", low=0.0, high=3.0)
+    landing_rad: float = param(-3.0, unit="rad", low=-3.0, high=3.0)
     max_liftoff_load: float = param(1.0, low=0.0, high=10.0)
     lone_swing: bool = False
     swing_s: float = param(0.25, unit="s", low=0.01, high=2.0)
@@ -107,6 +113,9 @@ class CatRhythmParams:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.max_swing_s < self.min_swing_s:
+            raise ValueError(f"CatRhythmParams.max_swing_s = {self.max_swing_s!r}: expected "
+                             f">= min_swing_s = {self.min_swing_s!r} s")
 
 
 @dataclass(frozen=True)
@@ -164,7 +173,7 @@ class CatMotorParams:
     (:func:`~locomotor.bodies.cat.standing_excitation`): the paper leaves its tones ``S_0``
     to its supplementary material, and the standing excitation is the tone that holds our
     body up. Swing (``Y_X`` the output of PF neuron X, ``l_X`` the muscle's l_CE / L0,
-    ``F`` the leg's load as a share of a quarter of the body weight, the CT offsets
+    ``F`` the leg's load as a share of its standing load, the CT offsets
     ``l_CT`` 0 for now; ``S_stand`` added to each right-hand side)::
 
         S_BFA = s0_BFA - gy_BFA Y_IP + gl_BFA (l_BFA - loff_BFA)          (10)
@@ -191,13 +200,19 @@ class CatMotorParams:
                                                         +- P_leg]
 
     (the bracket for the support muscles), with ``gfst_X`` > 0 for an extensor and < 0 for
-    a flexor. A hip or shoulder muscle has instead its stance stretch reflex ``glpst (l_X -
-    rest_X)``, whose reference its tone ``st_X`` shifts: the leg is swept back towards the
-    posture the tones set. ``P_leg = gpost_roll roll s_leg + gpost_pitch pitch g_leg`` is
+    a flexor. A hip or shoulder extensor (BFA, BFP, SE) has instead its stance stretch
+    reflex ``glpst (l_X - rest_X)``, whose reference its tone ``st_X`` shifts: the leg is
+    swept back towards the posture the tones set; a hip or shoulder flexor (IP, SF) has
+    ``glpst_flexor (l_X - rest_X)``. Stretch reflexes are modulated by the phase of the
+    step in walking animals; with ``glpst_flexor`` small the flexors do not brake the
+    leg's sweep back in stance. ``P_leg = gpost_roll roll s_leg + gpost_pitch pitch g_leg`` is
     the postural reflex (the trunk's roll and pitch from the IMU; ``s_leg`` +1 on the right
     and -1 on the left, ``g_leg`` +1 in front and -1 behind), added to the support
     extensors and taken from the support flexors: the legs on the side the trunk leans to
-    extend. Every excitation is clipped to [0, 1].
+    extend. With ``gpost_roll_rate`` and ``gpost_pitch_rate`` (s, on the gyro's roll and
+    pitch rates, rad/s) it also answers how fast the trunk tilts: a tilt reflex on the angle
+    alone acts late, through the muscles' activation, and rocks the trunk from side to
+    side. Every excitation is clipped to [0, 1].
     """
 
     s0_SF: float = _excitation(0.0)
@@ -242,8 +257,11 @@ class CatMotorParams:
     glst: float = _gain(0.0)
     gvst: float = _gain(0.0)
     glpst: float = _gain(0.0)
+    glpst_flexor: float = _gain(0.0)
     gpost_roll: float = _gain(0.0)
     gpost_pitch: float = _gain(0.0)
+    gpost_roll_rate: float = _gain(0.0, -2.0, 2.0)
+    gpost_pitch_rate: float = _gain(0.0, -2.0, 2.0)
     st_SF: float = _excitation(0.0)
     gfst_SF: float = _gain(-0.05)
     st_SE: float = _excitation(0.0)

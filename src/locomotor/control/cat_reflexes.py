@@ -13,10 +13,13 @@ gains. :func:`reflex_step` then does a control step of every leg:
    and the other of its side; with ``lone_swing``, every other leg) stand and its own load
    has fallen to ``max_liftoff_load`` (the gate is our addition: the paper's coupled
    generators, tuned by its GA, keep the legs apart; the gate keeps two neighbours from
-   lifting together while they are tuned). A swing ends, once it has lasted
+   lifting together while they are tuned). A swing ends when the hip (shoulder) is
+   protracted by ``touchdown_rad`` (hip position), or, once it has lasted
    ``min_swing_s``, when the foot lands (its load, having fallen below ``load_threshold``
-   in this swing, reaches it again: ground force) or the hip (shoulder) is protracted by
-   ``touchdown_rad`` (hip position), the swing-to-stance rule of the paper's section V;
+   in this swing, reaches it again: ground force) with the hip protracted by at least
+   ``landing_rad``: the swing-to-stance rule of the paper's section V; and at the latest
+   after ``max_swing_s`` (ours: a foot that neither lands nor reaches its protraction
+   would otherwise hang in the air while the body tips over it);
 3. the PF state (eq. 9): reset at a swing's start, advanced by ``dt / swing_s`` each step,
    and the eight PF outputs of eq. 8;
 4. every muscle's excitation, about the body's standing excitation (the tones are offsets
@@ -168,24 +171,28 @@ def pattern_arrays(pattern: CatPatternParams) -> tuple[np.ndarray, np.ndarray]:
 
 
 @numba.njit(cache=True)
-def sense(foot_force, per_quarter_weight, joint_pos, proximal_joint, protraction_sign,
-          body_quat, gpost_roll, gpost_pitch, side, girdle, load, protraction,
+def sense(foot_force, per_standing_load, joint_pos, proximal_joint, protraction_sign,
+          body_quat, gyro, gains, side, girdle, load, protraction,
           posture):  # pragma: no cover - compiled
     """The legs' loads, protractions and postural drives from one observation, in place.
 
-    ``load`` is each foot's force over a quarter of the body weight, ``protraction`` each
+    ``load`` is each foot's force over its standing load, ``protraction`` each
     hip's (shoulder's) angle signed so that forward is positive, and ``posture`` the
-    postural reflex ``gpost_roll roll side + gpost_pitch pitch girdle`` of the trunk's roll
-    (about x, positive: the right side down) and pitch (about y, positive: nose down).
+    postural reflex ``(gpost_roll roll + gpost_roll_rate w_x) side + (gpost_pitch pitch +
+    gpost_pitch_rate w_y) girdle`` of the trunk's roll (about x, positive: the right side
+    down) and pitch (about y, positive: nose down) and of their rates ``w_x``, ``w_y`` (the
+    trunk's gyro, body frame); ``gains`` holds the four gains in that order.
     """
     w, x, y, z = body_quat[0], body_quat[1], body_quat[2], body_quat[3]
     roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     sine = 2.0 * (w * y - z * x)
     pitch = math.asin(-1.0 if sine < -1.0 else (1.0 if sine > 1.0 else sine))
+    lateral = gains[0] * roll + gains[2] * gyro[0]
+    sagittal = gains[1] * pitch + gains[3] * gyro[1]
     for k in range(load.shape[0]):
-        load[k] = foot_force[k] * per_quarter_weight
+        load[k] = foot_force[k] * per_standing_load[k]
         protraction[k] = joint_pos[proximal_joint[k]] * protraction_sign[k]
-        posture[k] = gpost_roll * roll * side[k] + gpost_pitch * pitch * girdle[k]
+        posture[k] = lateral * side[k] + sagittal * girdle[k]
 
 
 @numba.njit(cache=True)
@@ -206,7 +213,7 @@ T_GY, T_GL, T_LOFF, T_S0, T_CONSTANT, T_GF, T_ST, T_GFST, T_STANDING, T_REST, T_
     T_EXTENSOR = range(12)
 I_LEG, I_PF, I_FORM, I_STRETCH, I_CT = range(5)
 R_MIN_STANCE, R_MIN_SWING, R_LOAD_THRESHOLD, R_TOUCHDOWN, R_SWING_S, R_MU, R_GLST, R_GVST, \
-    R_GLPST, R_MAX_LIFTOFF, R_LONE_SWING = range(11)
+    R_GLPST, R_MAX_LIFTOFF, R_LONE_SWING, R_GLPST_FLEXOR, R_MAX_SWING, R_LANDING = range(14)
 
 
 def packed_table(table: MotorTable, standing: np.ndarray,
@@ -248,6 +255,8 @@ def reflex_step(
     load_threshold, touchdown = rules[R_LOAD_THRESHOLD], rules[R_TOUCHDOWN]
     pf_rate, mu = dt / rules[R_SWING_S], rules[R_MU]
     glst, gvst, glpst = rules[R_GLST], rules[R_GVST], rules[R_GLPST]
+    glpst_flexor, max_swing = rules[R_GLPST_FLEXOR], rules[R_MAX_SWING]
+    landing = rules[R_LANDING]
     max_liftoff_load, lone_swing = rules[R_MAX_LIFTOFF], rules[R_LONE_SWING] > 0.0
     for k in range(n_legs):
         rg_inputs[2 * k] = load[k]
@@ -286,9 +295,9 @@ def reflex_step(
         else:
             if load[k] < load_threshold:
                 lifted[k] = 1
-            if phase_time[k] >= min_swing and (
-                    (lifted[k] == 1 and load[k] >= load_threshold)
-                    or protraction[k] >= touchdown):
+            if (phase_time[k] >= max_swing or protraction[k] >= touchdown
+                    or (phase_time[k] >= min_swing and lifted[k] == 1
+                        and load[k] >= load_threshold and protraction[k] >= landing)):
                 swing[k] = 0
                 phase_time[k] = 0.0
         pf[k] += pf_rate
@@ -326,14 +335,14 @@ def reflex_step(
                 s += (glst * stretched + gvst * muscle_velocity[m]
                       + (posture[k] if table[T_EXTENSOR, m] > 0.0 else -posture[k]))
             else:
-                s += glpst * stretched
+                s += (glpst if table[T_EXTENSOR, m] > 0.0 else glpst_flexor) * stretched
         excitation[m] = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)
     return started
 
 
 @numba.njit(cache=True)
 def control_step(
-    dt, settled, foot_force, joint_pos, body_quat, muscle_length, muscle_velocity,
+    dt, settled, foot_force, joint_pos, body_quat, gyro, muscle_length, muscle_velocity,
     muscle_force, sensing, proximal_joint, optimal_length, load, protraction, posture,
     ct_offsets, c_rt, rg_state, rg_inputs, rg_tonic, rg_input_weights, rg_method, kx, kv,
     b, w, swing, lifted, phase_time, pf, pf_out, excitation, signals, rules, phi, psi,
@@ -343,16 +352,18 @@ def control_step(
 
     :func:`sense`, then :func:`reflex_step` (before the cat has ``settled``, the standing
     excitation instead), then :func:`muscle_totals` per :data:`PAPER_STEP_S`. ``sensing``
-    holds ``(1 / quarter weight, gpost_roll, gpost_pitch)`` and then per leg its protraction
-    sign, its side and its girdle sign (``3 + 3 n_legs`` values). Returns what
+    holds the postural gains ``(gpost_roll, gpost_pitch, gpost_roll_rate,
+    gpost_pitch_rate)`` and then per leg one over its standing load, its protraction sign,
+    its side and its girdle sign (``4 + 4 n_legs`` values). Returns what
     :func:`reflex_step` returns (0 while settling).
     """
     started = 0
     if settled:
         n_legs = load.shape[0]
-        sense(foot_force, sensing[0], joint_pos, proximal_joint, sensing[3:3 + n_legs],
-              body_quat, sensing[1], sensing[2], sensing[3 + n_legs:3 + 2 * n_legs],
-              sensing[3 + 2 * n_legs:3 + 3 * n_legs], load, protraction, posture)
+        sense(foot_force, sensing[4:4 + n_legs], joint_pos, proximal_joint,
+              sensing[4 + n_legs:4 + 2 * n_legs], body_quat, gyro, sensing[:4],
+              sensing[4 + 2 * n_legs:4 + 3 * n_legs], sensing[4 + 3 * n_legs:4 + 4 * n_legs],
+              load, protraction, posture)
         started = reflex_step(
             dt, load, protraction, posture, muscle_length, muscle_velocity, ct_offsets, c_rt,
             rg_state, rg_inputs, rg_tonic, rg_input_weights, rg_method, kx, kv, b, w,

@@ -34,11 +34,14 @@ from locomotor.control.cat_params import PF_NEURONS, CatSpinalParams
 from locomotor.control.cat_reflexes import (
     N_CT,
     R_GLPST,
+    R_GLPST_FLEXOR,
     R_GLST,
     R_GVST,
+    R_LANDING,
     R_LOAD_THRESHOLD,
     R_LONE_SWING,
     R_MAX_LIFTOFF,
+    R_MAX_SWING,
     R_MIN_STANCE,
     R_MIN_SWING,
     R_MU,
@@ -117,20 +120,26 @@ class CatSpinalController:
         standing: The body's standing excitation, one per muscle.
         rest_length: Each muscle's l_CE / L0 standing (the stance stretch reflexes'
             reference).
-        quarter_weight: A quarter of the body's weight, N: a foot's load is its force
-            over this.
+        standing_load: Per leg, its foot's force standing, N (or one value for every
+            leg): a foot's load is its force over this, so that 1 is the load it stands
+            under.
         optimal_length: Each muscle's optimal fibre length L0, m (its fibre speed, read
             in L0/s, times this is its speed in m/s, for the work).
         first_phase: Per leg, the half-centre that starts ahead (0 extensor: the leg
             starts in stance; 1 flexor: it swings first).
+        gyro_index: Where the trunk's gyro (x, y, z, rad/s, body frame) begins in the
+            observation's sensor values; None: the body has none, and the postural reflex
+            reads no rates.
     """
 
     def __init__(self, params: CatSpinalParams, leg_names: tuple[str, ...],
                  muscles: tuple[str, ...], proximal_joint: np.ndarray,
                  protraction_sign: np.ndarray,
-                 standing: np.ndarray, rest_length: np.ndarray, quarter_weight: float,
+                 standing: np.ndarray, rest_length: np.ndarray,
+                 standing_load: np.ndarray | float,
                  optimal_length: np.ndarray,
-                 first_phase: tuple[int, ...] = (1, 0, 0, 1)) -> None:
+                 first_phase: tuple[int, ...] = (1, 0, 0, 1),
+                 gyro_index: int | None = None) -> None:
         n_legs = len(leg_names)
         if np.shape(standing) != (len(muscles),):
             raise ValueError(f"standing of shape {np.shape(standing)}: expected one "
@@ -159,12 +168,19 @@ class CatSpinalController:
         if self.rest_length.shape != (len(muscles),):
             raise ValueError(f"rest_length of shape {self.rest_length.shape}: expected one "
                              f"length per muscle, ({len(muscles)},)")
-        self.quarter_weight = float(quarter_weight)
+        self.standing_load = np.broadcast_to(
+            np.asarray(standing_load, dtype=float), (n_legs,)).copy()
+        if not (self.standing_load > 0.0).all():
+            raise ValueError(f"standing_load = {standing_load!r}: expected a positive force "
+                             "per leg, N")
         self.optimal_length = np.asarray(optimal_length, dtype=float)
         if self.optimal_length.shape != (len(muscles),):
             raise ValueError(f"optimal_length of shape {self.optimal_length.shape}: "
                              f"expected one length per muscle, ({len(muscles)},)")
         self.first_phase = tuple(first_phase)
+        self._gyro = (None if gyro_index is None
+                      else slice(int(gyro_index), int(gyro_index) + 3))
+        self._no_gyro = np.zeros(3)
         self.ct_offsets = np.zeros((n_legs, N_CT))
         self.rt_commands = np.ones(n_legs)
         self.state = np.zeros((2 * n_legs, 2))
@@ -193,15 +209,18 @@ class CatSpinalController:
         self._signals = np.zeros(len(self.signal_names))
         # The kernel's fixed arguments, resolved once.
         rhythm, motor = params.rhythm, params.motor
-        rules = np.zeros(11)
+        rules = np.zeros(14)
         rules[[R_MIN_STANCE, R_MIN_SWING, R_LOAD_THRESHOLD, R_TOUCHDOWN, R_SWING_S, R_MU,
-               R_GLST, R_GVST, R_GLPST, R_MAX_LIFTOFF, R_LONE_SWING]] = (
+               R_GLST, R_GVST, R_GLPST, R_MAX_LIFTOFF, R_LONE_SWING, R_GLPST_FLEXOR,
+               R_MAX_SWING, R_LANDING]] = (
             rhythm.min_stance_s, rhythm.min_swing_s, rhythm.load_threshold,
             rhythm.touchdown_rad, rhythm.swing_s, params.pattern.mu, motor.glst, motor.gvst,
-            motor.glpst, rhythm.max_liftoff_load, float(rhythm.lone_swing))
+            motor.glpst, rhythm.max_liftoff_load, float(rhythm.lone_swing),
+            motor.glpst_flexor, rhythm.max_swing_s, rhythm.landing_rad)
         floats, ints = packed_table(self.table, self.standing, self.rest_length)
         self._sensing = np.concatenate((
-            [1.0 / self.quarter_weight, motor.gpost_roll, motor.gpost_pitch],
+            [motor.gpost_roll, motor.gpost_pitch, motor.gpost_roll_rate,
+             motor.gpost_pitch_rate], 1.0 / self.standing_load,
             self.protraction_sign, self._side, self._girdle))
         self._fixed_args = (rules, self.phi, self.psi, floats, ints, self.neighbours)
 
@@ -229,9 +248,10 @@ class CatSpinalController:
             IntegrationDiverged: The rhythm generators' state became non-finite.
         """
         self._time += dt
+        gyro = self._no_gyro if self._gyro is None else observation.sensors[self._gyro]
         started = control_step(
             dt, self._time > self.params.rhythm.settle_s, observation.foot_force,
-            observation.joint_pos, observation.body_quat, observation.muscle_length,
+            observation.joint_pos, observation.body_quat, gyro, observation.muscle_length,
             observation.muscle_velocity, observation.muscle_force, self._sensing,
             self.proximal_joint, self.optimal_length, self._load, self._protraction,
             self._posture, self.ct_offsets, self.rt_commands, self.state, self._inputs,
@@ -250,7 +270,7 @@ class CatSpinalController:
 
         Args:
             dt: Step, s.
-            load: Each foot's load, share of a quarter of the body weight.
+            load: Each foot's load, share of its standing load.
             protraction: Each hip's (shoulder's) angle, forward positive, rad.
             posture: Each leg's postural drive.
             muscle_length: Each muscle's l_CE / L0.

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from locomotor.analysis.cat_walk_metrics import (
@@ -44,7 +45,7 @@ from locomotor.analysis.cat_walk_metrics import (
 )
 from locomotor.analysis.gait import body_up_z, gait_summary, initial_heading, step_events
 from locomotor.analysis.walk_metrics import AttitudeMetrics, GaitMetrics, RunMetrics, by_leg
-from locomotor.bodies.cat import CAT_PRESETS, CatSpec, standing_excitation
+from locomotor.bodies.cat import CAT_PRESETS, CatSpec, standing_excitation, standing_loads
 from locomotor.control.cat_params import BUILTIN_PARAMS, CatSpinalParams, load_params
 from locomotor.control.cat_reflexes import muscle_type
 from locomotor.control.cat_spinal import CatSpinalController
@@ -83,7 +84,8 @@ FALL_UP_Z = float(np.cos(np.radians(FALL_TILT_DEG)))
 """The world z of the trunk's up axis at that tilt."""
 
 
-def _default_spinal() -> CatSpinalParams:
+def default_spinal() -> CatSpinalParams:
+    """The shipped spinal parameters (:data:`~locomotor.control.cat_params.BUILTIN_PARAMS`)."""
     return load_params(BUILTIN_PARAMS)
 
 
@@ -107,6 +109,8 @@ class CatWalkConfig:
         muscle_strength: Every muscle's peak isometric force, as a multiple of the
             preset's (measured) one.
         grass_seed: Seed of the grass's bumps.
+        slope_start_m: Level ground ahead of the start before the slope begins, m (with
+            ``terrain=slope``).
         contact_threshold_bw: Foot force counted as ground contact, share of body weight.
         record_dt: Recording interval, s: a whole multiple of the 5 ms control step (a
             study records every 20 ms: each sample costs the loop a stability check).
@@ -123,9 +127,10 @@ class CatWalkConfig:
     warmup_s: float = param(1.0, unit="s", low=0.0)
     target_distance_m: float = param(3.0, unit="m", low=0.0)
     spinal_file: str = ""
-    spinal: CatSpinalParams = field(default_factory=_default_spinal)
+    spinal: CatSpinalParams = field(default_factory=default_spinal)
     muscle_strength: float = param(1.0, low=0.0, high=10.0, low_open=True)
     grass_seed: int = param(0, low=0, integer=True)
+    slope_start_m: float = param(1.0, unit="m", low=0.0, high=100.0, low_open=True)
     contact_threshold_bw: float = param(0.02, low=0.0, high=1.0)
     record_dt: float = param(0.01, unit="s", low=CONTROL_DT, high=1.0)
     stop_on_fall: bool = False
@@ -165,7 +170,7 @@ class CatWalkConfig:
                                   f"{message}; expected a shorter run") from None
             raise ConfigError(message.removeprefix("SlopeWorld.")) from None
         if self.spinal_file:
-            if self.spinal != _default_spinal():
+            if self.spinal != default_spinal():
                 raise ConfigError(f"spinal_file = {self.spinal_file!r}: set together with "
                                   "spinal.* values; expected one or the other")
             self.params()
@@ -201,7 +206,8 @@ def world_of(config: CatWalkConfig) -> Any:
         return FlatWorld(size=reach)
     if config.terrain == "grass":
         return GrassWorld(length=reach, seed=config.grass_seed)
-    return SlopeWorld(slope_deg=config.slope_deg, direction=config.direction, length=reach)
+    return SlopeWorld(slope_deg=config.slope_deg, direction=config.direction, length=reach,
+                      flat_run=config.slope_start_m)
 
 
 @functools.lru_cache(maxsize=8)
@@ -224,6 +230,13 @@ def _standing(spec: CatSpec) -> np.ndarray:
     excitation = standing_excitation(spec)
     excitation.flags.writeable = False
     return excitation
+
+
+@functools.lru_cache(maxsize=8)
+def _standing_loads(spec: CatSpec) -> np.ndarray:
+    loads = standing_loads(spec)
+    loads.flags.writeable = False
+    return loads
 
 
 @dataclass
@@ -264,8 +277,21 @@ def build_controller(body_model: BodyModel, params: CatSpinalParams) -> CatSpina
         standing=_standing(spec),
         rest_length=np.array([spec.muscle(name.split("_", 1)[1]).rest_length
                               for name in spec.muscles]),
-        quarter_weight=body_model.weight / spec.n_legs,
-        optimal_length=muscles.optimal_length)
+        standing_load=_standing_loads(spec),
+        optimal_length=muscles.optimal_length,
+        gyro_index=_sensor_offset(body_model, f"{spec.root_body}_gyro"))
+
+
+def _sensor_offset(body_model: BodyModel, name: str) -> int:
+    """Where sensor ``name``'s values begin among the observation's sensor values."""
+    model, offset = body_model.model, 0
+    for sensor in body_model.body.sensor_names:
+        if sensor == name:
+            return offset
+        offset += int(model.sensor_dim[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR,
+                                                          sensor)])
+    raise ValueError(f"sensor {name!r}: the body has none (its sensors: "
+                     f"{', '.join(body_model.body.sensor_names)})")
 
 
 def prepare(config: CatWalkConfig) -> PreparedCatWalk:

@@ -183,6 +183,17 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         outputs=(*_WALK, "cpg_signals.png", "muscle_phases.png"),
     ),
     ExperimentSpec(
+        id="cat-grounds-v1",
+        description="The cat's spinal controller walked on flat ground, grass and 20-degree "
+        "slopes up and down, with the same parameters and seed: each ground's walk and a "
+        "robustness score over all of them",
+        config="locomotor.experiments.cat_grounds:CatGroundsConfig",
+        run="locomotor.experiments.cat_grounds:run",
+        evaluate="locomotor.experiments.cat_grounds:evaluate",
+        metrics="locomotor.analysis.cat_grounds_metrics:CatGroundsMetrics",
+        outputs=_RUN,
+    ),
+    ExperimentSpec(
         id="quadruped-turning-v1",
         description="Running quadruped (one servo and a passive elastic knee per leg): "
         "turning rate against each of the eight oscillator motor variables (fig. 2.7d)",

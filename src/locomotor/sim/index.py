@@ -181,8 +181,12 @@ def _hinge(model: mujoco.MjModel, name: str, what: str) -> int:
 
 def _sphere(model: mujoco.MjModel, name: str) -> int:
     geom = _id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
-    if int(model.geom_type[geom]) != mujoco.mjtGeom.mjGEOM_SPHERE:
-        raise ValueError(f"foot geom {name!r}: expected a sphere (its radius is the foot's)")
+    # A capsule (a paw across the body, level) has its lowest point a radius below its axis,
+    # as a sphere does: its first size is the foot's radius too.
+    if int(model.geom_type[geom]) not in (mujoco.mjtGeom.mjGEOM_SPHERE,
+                                          mujoco.mjtGeom.mjGEOM_CAPSULE):
+        raise ValueError(f"foot geom {name!r}: expected a sphere or a capsule (its radius "
+                         "is the foot's)")
     return geom
 
 

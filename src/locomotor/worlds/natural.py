@@ -180,16 +180,26 @@ class GrassWorld:
 
     Contacts with the grass are softer than with plain ground, whose time constant is the
     body's (a few ms) and impedance 0.95-0.99 (a foot sinks micrometres). Here MuJoCo's
-    ``solref`` is (``timeconst``, ``dampratio``) = (0.02 s, 1.0): a critically damped
-    response of 20 ms, so a foot lands without rebound, as on turf. ``solimp`` is
-    (``impedance_touch``, ``impedance_deep``, ``impedance_width``, 0.5, 2) =
-    (0.3, 0.9, 5 mm): soft at first touch (the blades), stiffening over 5 mm (the soil).
-    At rest, MuJoCo's soft contact settles where ``(1 - d) dmax^2 g tc^2 zeta^2 / d^2``
-    equals the sinking, whatever the load: 2.7 mm on one contact (:meth:`resting_sink`).
-    The field touches a foot at several points, which share its weight: a 1 cm sphere on
-    the level run sinks 1.6 mm on a grid point (6 contacts), 2.2 mm elsewhere (9). So a
-    ball left on a grid point rolls a few millimetres to where it sinks deeper, and a foot
-    feels a 0.6 mm ripple of the grid's period besides the bumps. The patch's geom, and
+    ``solref`` is (``timeconst``, ``dampratio``) = (4 ms, 1.0), critically damped, so a
+    foot lands without rebound; ``solimp`` is (``impedance_touch``, ``impedance_deep``,
+    ``impedance_width``, 0.5, 2) = (0.5, 0.99, 0.5 mm): soft at first touch (the blades),
+    as stiff as plain ground after half a millimetre (the soil). At rest, MuJoCo's soft
+    contact settles where ``(1 - d) dmax^2 g tc^2 zeta^2 / d^2`` equals the sinking,
+    whatever the load: 0.16 mm on one contact (:meth:`resting_sink`), twenty times plain
+    ground's. The field touches a foot at several points, which share its weight: a 1 cm
+    sphere on the level run sinks 0.05 mm on a grid point (6 contacts), 0.11 mm between
+    them; pressed by 30 N on a 200 g leg, a 6 mm foot sinks 1.4 mm, twice as far as into
+    plain ground.
+
+    Why no softer: MuJoCo collides a foot with each of the field's triangular prisms
+    separately, and once a foot has sunk further into one prism than it overlaps the next
+    one sideways, that prism pushes it sideways. Its contacts act on accelerations, so a
+    light foot that its leg presses down sinks far: with (20 ms, 0.3 to 0.9 over 5 mm) a
+    6 mm foot pressed by a leg's muscles sank 8 mm, the prisms around it held it in a
+    vice, and its touch sensor read thousands of newtons. With the contacts above, a
+    walking cat's feet sink at most a millimetre or two and no foot is caught.
+
+    The patch's geom, and
     the floor around it, carry contact priority 1, so that these parameters and the
     grass's friction set every contact with a body of default priority 0 (MuJoCo would
     otherwise average them with the body's; a body of priority 1 or more gets them mixed
@@ -228,11 +238,11 @@ class GrassWorld:
     flat_run: float = param(0.5, unit="m", low=0.0, low_open=True)
     ramp: float = param(0.1, unit="m", low=0.0)
     friction: float = param(1.0, low=0.0, low_open=True)
-    timeconst: float = param(0.02, unit="s", low=0.0, low_open=True)
+    timeconst: float = param(0.004, unit="s", low=0.0, low_open=True)
     dampratio: float = param(1.0, low=0.0, low_open=True)
-    impedance_touch: float = param(0.3, low=0.0, high=1.0, low_open=True, high_open=True)
-    impedance_deep: float = param(0.9, low=0.0, high=1.0, low_open=True, high_open=True)
-    impedance_width: float = param(0.005, unit="m", low=0.0, low_open=True)
+    impedance_touch: float = param(0.5, low=0.0, high=1.0, low_open=True, high_open=True)
+    impedance_deep: float = param(0.99, low=0.0, high=1.0, low_open=True, high_open=True)
+    impedance_width: float = param(0.0005, unit="m", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
         check_fields(self, "GrassWorld")
