@@ -107,3 +107,30 @@ def test_the_command_writes_each_grounds_report_and_refuses_bad_input(tmp_path):
     assert bad.returncode == 2
     assert "'mud' is not a ground" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "bad").exists()
+
+
+def test_the_shipped_walk_is_a_point_of_the_shipped_study():
+    from pathlib import Path
+
+    from locomotor.control.cat_params import BUILTIN_PARAMS, load_params, params_to_dict
+    from locomotor.optimize.binding import bind_study
+    from locomotor.optimize.study import load_study
+
+    study = bind_study(load_study(Path(__file__).parents[1] / "studies"
+                                  / "cat-grounds-cma.toml")).study
+    assert study.experiment == "cat-grounds-v1" and study.algorithm.name == "cmaes"
+    assert [(o.metric, o.direction) for o in study.objectives] == [("robustness_score", "max")]
+    shipped = params_to_dict(load_params(BUILTIN_PARAMS))
+
+    def value(key):
+        _, group, name = key.split(".")
+        return shipped[group][name]
+
+    fixed = dict(item.split("=", 1) for item in study.fixed)
+    assert fixed["duration"] == "20" and fixed["stop_on_fall"] == "true"
+    for key, text in fixed.items():
+        if key.startswith("spinal."):
+            expected = {"true": True, "false": False}.get(text)
+            assert value(key) == (expected if expected is not None else float(text)), key
+    for variable in study.variables:
+        assert variable.low <= value(variable.key) <= variable.high, variable.key
