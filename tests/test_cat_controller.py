@@ -165,6 +165,24 @@ def test_a_landing_ends_a_swing_only_with_the_leg_protracted_far_enough():
     assert kernel.swing.tolist() == [1, 0, 0, 0]
 
 
+def test_the_hind_legs_swings_end_on_their_own_angles():
+    params = CatSpinalParams(rhythm=CatRhythmParams(
+        touchdown_rad=0.5, landing_rad=0.1, hind_touchdown_rad=0.15, hind_landing_rad=-0.2))
+    kernel = Kernel()
+    kernel.controller = _controller(params=params)
+    c = kernel.controller
+    kernel.state, kernel.swing, kernel.phase_time = c.state, c.swing, c.phase_time
+    kernel.swing[:] = (1, 0, 1, 0)  # LF and LH swing
+    kernel.phase_time[:] = 1.0
+    # Both protracted 0.2 rad in the air: past the hind touch-down angle, short of the fore.
+    kernel.step([0.0, 1.0, 0.0, 1.0], [0.2, 0.0, 0.2, 0.0], rg=_flexor_ahead(0))
+    assert kernel.swing.tolist() == [1, 0, 0, 0]
+    kernel.swing[:] = (0, 1, 0, 1)  # RF and RH swing, lift and land 0.05 rad behind rest
+    kernel.step([1.0, 0.0, 1.0, 0.0], [0.0, -0.05, 0.0, -0.05], rg=_flexor_ahead(1))
+    kernel.step([1.0, 1.0, 1.0, 1.0], [0.0, -0.05, 0.0, -0.05], rg=_flexor_ahead(1))
+    assert kernel.swing.tolist() == [0, 1, 0, 0]  # the fore foot stubbed, the hind landed
+
+
 def test_a_swing_that_neither_lands_nor_reaches_its_angle_ends_after_the_longest():
     params = CatSpinalParams(rhythm=CatRhythmParams(min_swing_s=0.1, max_swing_s=0.3))
     controller = _controller(params=params)

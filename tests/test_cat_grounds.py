@@ -134,3 +134,7 @@ def test_the_shipped_walk_is_a_point_of_the_shipped_study():
             assert value(key) == (expected if expected is not None else float(text)), key
     for variable in study.variables:
         assert variable.low <= value(variable.key) <= variable.high, variable.key
+    # Every spinal parameter is the study's, fixed or varied: none comes from elsewhere.
+    every = {f"spinal.{group}.{name}" for group, block in shipped.items() for name in block}
+    named = {key for key in fixed if key.startswith("spinal.")}
+    assert named | {variable.key for variable in study.variables} == every

@@ -15,6 +15,7 @@ from locomotor.analysis.cat_walk_metrics import (
     excitation_by_phase,
     footfall_sequence,
     phase_pattern,
+    step_cycles,
 )
 from locomotor.bodies.cat import cat, standing_excitation
 from locomotor.bodies.running_quadruped import running_quadruped
@@ -171,6 +172,38 @@ def test_the_phase_pattern_scores_a_reversed_muscle_as_wrong():
     assert phase_pattern(reversed_, ("LH",), ("IP",), "swing") == {"LH": False}
     never = excitation_by_phase(good, np.zeros_like(swing), [0, 0], muscles)
     assert phase_pattern(never, ("LH",), ("IP",), "swing") == {"LH": False}
+
+
+def _stepping(sweep: float, stride: float, period: int = 40, swing: int = 10,
+              cycles: int = 5, dt: float = 0.01):
+    """A leg stepping ``cycles`` times: swing then stance, its hip swinging by ``sweep``."""
+    flags, angle = [], []
+    for _ in range(cycles):
+        flags += [1] * swing + [0] * (period - swing)
+        angle += list(np.linspace(-sweep / 2, sweep / 2, swing))
+        angle += list(np.linspace(sweep / 2, -sweep / 2, period - swing))
+    n = len(flags)
+    travel = np.arange(n) * stride / period  # the trunk: `stride` per period
+    return np.array(flags)[:, None], np.array(angle)[:, None], travel
+
+
+def test_step_cycles_measure_a_known_stepping_and_rank_a_shorter_step_lower():
+    dt = 0.01
+    flags, angle, travel = _stepping(0.4, 0.2)
+    cycles = step_cycles(flags, angle, travel, dt, ("LF",))
+    # The first swing began before the recording: four lift-offs, 0.4 s apart.
+    assert cycles.steps_per_s["LF"] == pytest.approx(2.5)
+    assert cycles.stride_length_m["LF"] == pytest.approx(0.2)
+    # Lift-off at -0.2 rad, touch-down at +0.2 rad, back to -0.2 rad at the next lift-off.
+    assert cycles.swing_sweep_rad["LF"] == pytest.approx(0.4)
+    assert cycles.stance_sweep_rad["LF"] == pytest.approx(0.4)
+    short = step_cycles(*_stepping(0.1, 0.05)[:2], _stepping(0.1, 0.05)[2], dt, ("LF",))
+    assert short.stance_sweep_rad["LF"] < cycles.stance_sweep_rad["LF"]
+    assert short.stride_length_m["LF"] < cycles.stride_length_m["LF"]
+    # A leg that never steps: no stride, no sweeps.
+    still = step_cycles(np.zeros((50, 1)), np.zeros((50, 1)), np.zeros(50), dt, ("LF",))
+    assert still.steps_per_s["LF"] is None
+    assert still.stride_length_m["LF"] is None and still.stance_sweep_rad["LF"] is None
 
 
 # --------------------------------------------------------------------------- studies

@@ -45,7 +45,16 @@ class CatWalkMetrics(RunMetrics, GaitMetrics, AttitudeMetrics):
             time, divided by 5 ms.
         leg_phases: Each leg's touch-down phase relative to the first leg, cycles.
         footfall_sequence: The legs in the order of their touch-down phases.
-        stride_frequency_hz: Touch-downs per second of the first leg after the warm-up.
+        stride_frequency_hz: Touch-downs per second of the first leg after the warm-up
+            (every contact that begins counts: a foot that rocks on and off the ground in
+            one stance counts more than once; ``steps_per_s`` counts its steps).
+        steps_per_s: Per leg, the steps (swings its controller started) per second after
+            the warm-up.
+        stride_length_m: Per leg, the trunk's travel per step of that leg after the
+            warm-up (None with fewer than two steps).
+        stance_sweep_rad: Per leg, the hip's (shoulder's) mean retraction from touch-down
+            to lift-off after the warm-up.
+        swing_sweep_rad: Per leg, its mean protraction from lift-off to touch-down.
         muscle_excitation: Per muscle, its mean excitation in its leg's stance and swing
             after the warm-up (None for a phase not seen).
         extensors_in_stance: Per leg, whether each of its extensors among BFA, VA, SE, EE
@@ -70,6 +79,10 @@ class CatWalkMetrics(RunMetrics, GaitMetrics, AttitudeMetrics):
     leg_phases: dict[str, float] | None = metric(None, unit="cycles")
     footfall_sequence: list[str] | None = metric(None)
     stride_frequency_hz: float | None = metric(None, unit="Hz")
+    steps_per_s: dict[str, float | None] | None = metric(None, unit="1/s")
+    stride_length_m: dict[str, float | None] | None = metric(None, unit="m")
+    stance_sweep_rad: dict[str, float | None] | None = metric(None, unit="rad")
+    swing_sweep_rad: dict[str, float | None] | None = metric(None, unit="rad")
     muscle_excitation: dict[str, dict[str, float | None]] = metric()
     extensors_in_stance: dict[str, bool] = metric(better="higher")
     flexors_in_swing: dict[str, bool] = metric(better="higher")
@@ -142,3 +155,60 @@ def cost_of_transport(work_j: float, weight_n: float, distance_m: float) -> floa
 def distance_along(com: np.ndarray, heading: np.ndarray) -> float:
     """Travel of ``com`` (T, 3) from first to last sample along the unit ``heading`` (x, y)."""
     return float(np.dot(com[-1, :2] - com[0, :2], heading))
+
+
+@dataclass(frozen=True)
+class StepCycles:
+    """Each leg's steps as its controller took them (its swing flag), after the warm-up.
+
+    Attributes:
+        steps_per_s: Steps per second: swing starts from the first to the last one
+            (None with fewer than two).
+        stride_length_m: The trunk's travel along its heading per step of the leg, from
+            its first to its last swing start (None with fewer than two).
+        stance_sweep_rad: Mean retraction of the hip (shoulder) from touch-down to
+            lift-off: how far the leg swept back while it stood.
+        swing_sweep_rad: Mean protraction of the hip (shoulder) from lift-off to
+            touch-down: how far the leg swung forward.
+    """
+
+    steps_per_s: dict[str, float | None]
+    stride_length_m: dict[str, float | None]
+    stance_sweep_rad: dict[str, float | None]
+    swing_sweep_rad: dict[str, float | None]
+
+
+def step_cycles(swing: np.ndarray, protraction: np.ndarray, travel: np.ndarray, dt: float,
+                leg_names: Sequence[str]) -> StepCycles:
+    """The legs' step cycles from a recording's samples after the warm-up.
+
+    Args:
+        swing: Whether each leg swings, ``(T, n_legs)``.
+        protraction: Each leg's hip (shoulder) angle, forward positive, ``(T, n_legs)``.
+        travel: The trunk's position along its heading, ``(T,)``, m.
+        dt: Sampling interval, s.
+        leg_names: The legs' names.
+
+    A swing or stance cut by the recording's start or end is left out of the sweeps.
+    """
+    flags = np.asarray(swing) > 0.5
+    rate: dict[str, float | None] = {}
+    stride: dict[str, float | None] = {}
+    stance: dict[str, float | None] = {}
+    swung: dict[str, float | None] = {}
+    for k, leg in enumerate(leg_names):
+        edges = np.diff(flags[:, k].astype(np.int8))
+        lifts = np.flatnonzero(edges == 1) + 1
+        lands = np.flatnonzero(edges == -1) + 1
+        if len(lifts) >= 2:
+            rate[leg] = float((len(lifts) - 1) / ((lifts[-1] - lifts[0]) * dt))
+            stride[leg] = float((travel[lifts[-1]] - travel[lifts[0]]) / (len(lifts) - 1))
+        else:
+            rate[leg] = stride[leg] = None
+        angle = protraction[:, k]
+        # Lift-off to the next touch-down, and touch-down to the next lift-off.
+        swings = [angle[b] - angle[a] for a in lifts for b in lands[lands > a][:1]]
+        stances = [angle[a] - angle[b] for a in lands for b in lifts[lifts > a][:1]]
+        swung[leg] = float(np.mean(swings)) if swings else None
+        stance[leg] = float(np.mean(stances)) if stances else None
+    return StepCycles(rate, stride, stance, swung)

@@ -74,12 +74,17 @@ class CatRhythmParams:
             with the opposite sign onto the extensor: a leg far back starts its swing.
         min_stance_s: Shortest stance: the flexor half-centre cannot end one sooner, s.
         min_swing_s: Shortest swing, s.
-        max_swing_s: Longest swing: a swing that has neither landed nor reached
-            ``touchdown_rad`` ends after this, s.
+        max_swing_s: Longest swing: a swing that has neither landed nor reached its
+            touch-down angle ends after this, s.
         load_threshold: Foot load (share of its standing load) that ends a swing.
-        touchdown_rad: Protraction from rest at which a swing ends without ground contact.
-        landing_rad: The least protraction from rest at which a foot's landing ends a
-            swing (a foot that touches down further back, stubbing, swings on), rad.
+        touchdown_rad: A fore leg's shoulder protraction from rest at which its swing ends
+            without ground contact.
+        landing_rad: The least shoulder protraction from rest at which a fore foot's
+            landing ends a swing (a foot that touches down further back, stubbing, swings
+            on), rad.
+        hind_touchdown_rad: The same as ``touchdown_rad`` for a hind leg's hip (the two
+            joints differ: the hind legs' hips swing through a smaller angle).
+        hind_landing_rad: The same as ``landing_rad`` for a hind leg's hip.
         max_liftoff_load: The most load (share of its standing load) a leg may
             still carry when it lifts off.
         lone_swing: Whether a leg lifts off only while all three others stand (a walk, one
@@ -106,6 +111,8 @@ class CatRhythmParams:
     load_threshold: float = param(0.1, low=0.0, high=5.0)
     touchdown_rad: float = param(0.3, unit="rad", low=0.0, high=3.0)
     landing_rad: float = param(-3.0, unit="rad", low=-3.0, high=3.0)
+    hind_touchdown_rad: float = param(0.3, unit="rad", low=0.0, high=3.0)
+    hind_landing_rad: float = param(-3.0, unit="rad", low=-3.0, high=3.0)
     max_liftoff_load: float = param(1.0, low=0.0, high=10.0)
     lone_swing: bool = False
     swing_s: float = param(0.25, unit="s", low=0.01, high=2.0)

@@ -14,10 +14,12 @@ gains. :func:`reflex_step` then does a control step of every leg:
    has fallen to ``max_liftoff_load`` (the gate is our addition: the paper's coupled
    generators, tuned by its GA, keep the legs apart; the gate keeps two neighbours from
    lifting together while they are tuned). A swing ends when the hip (shoulder) is
-   protracted by ``touchdown_rad`` (hip position), or, once it has lasted
+   protracted by its girdle's ``touchdown_rad`` (hip position), or, once it has lasted
    ``min_swing_s``, when the foot lands (its load, having fallen below ``load_threshold``
    in this swing, reaches it again: ground force) with the hip protracted by at least
-   ``landing_rad``: the swing-to-stance rule of the paper's section V; and at the latest
+   its girdle's ``landing_rad``: the swing-to-stance rule of the paper's section V (the
+   fore legs' angles are the shoulder's, the hind legs' the hip's: each leg has its own
+   row of ``swing_end``); and at the latest
    after ``max_swing_s`` (ours: a foot that neither lands nor reaches its protraction
    would otherwise hang in the air while the body tips over it);
 3. the PF state (eq. 9): reset at a swing's start, advanced by ``dt / swing_s`` each step,
@@ -212,8 +214,10 @@ def muscle_totals(excitation, muscle_force, muscle_velocity, optimal_length, dt,
 T_GY, T_GL, T_LOFF, T_S0, T_CONSTANT, T_GF, T_ST, T_GFST, T_STANDING, T_REST, T_SUPPORTS, \
     T_EXTENSOR = range(12)
 I_LEG, I_PF, I_FORM, I_STRETCH, I_CT = range(5)
-R_MIN_STANCE, R_MIN_SWING, R_LOAD_THRESHOLD, R_TOUCHDOWN, R_SWING_S, R_MU, R_GLST, R_GVST, \
-    R_GLPST, R_MAX_LIFTOFF, R_LONE_SWING, R_GLPST_FLEXOR, R_MAX_SWING, R_LANDING = range(14)
+R_MIN_STANCE, R_MIN_SWING, R_LOAD_THRESHOLD, R_SWING_S, R_MU, R_GLST, R_GVST, R_GLPST, \
+    R_MAX_LIFTOFF, R_LONE_SWING, R_GLPST_FLEXOR, R_MAX_SWING = range(12)
+E_TOUCHDOWN, E_LANDING = range(2)
+"""Columns of the per-leg ``swing_end`` array: the touch-down and the landing angle, rad."""
 
 
 def packed_table(table: MotorTable, standing: np.ndarray,
@@ -234,7 +238,7 @@ def reflex_step(
     dt, load, protraction, posture, muscle_length, muscle_velocity, ct_offsets, c_rt,
     rg_state, rg_inputs, rg_tonic, rg_input_weights, rg_method, kx, kv, b, w,
     swing, lifted, phase_time, pf, pf_out, excitation, signals,
-    rules, phi, psi, table, index, neighbours,
+    rules, phi, psi, table, index, neighbours, swing_end,
 ):  # pragma: no cover - compiled
     """One control step of the rhythm generators, every leg's phase, PF neurons and muscles.
 
@@ -248,15 +252,16 @@ def reflex_step(
     swing, the PF outputs) are written. ``rules`` holds the scalars (rows ``R_*``), ``table``
     and ``index`` the muscles (:func:`packed_table`). Returns the number of legs whose swing
     started in this step, or -1 when the rhythm generators' state became non-finite.
+    ``swing_end`` (legs x 2, columns ``E_*``) holds each leg's touch-down and landing
+    protraction.
     """
     n_legs = swing.shape[0]
     n_units = rg_state.shape[0]
     min_stance, min_swing = rules[R_MIN_STANCE], rules[R_MIN_SWING]
-    load_threshold, touchdown = rules[R_LOAD_THRESHOLD], rules[R_TOUCHDOWN]
+    load_threshold = rules[R_LOAD_THRESHOLD]
     pf_rate, mu = dt / rules[R_SWING_S], rules[R_MU]
     glst, gvst, glpst = rules[R_GLST], rules[R_GVST], rules[R_GLPST]
     glpst_flexor, max_swing = rules[R_GLPST_FLEXOR], rules[R_MAX_SWING]
-    landing = rules[R_LANDING]
     max_liftoff_load, lone_swing = rules[R_MAX_LIFTOFF], rules[R_LONE_SWING] > 0.0
     for k in range(n_legs):
         rg_inputs[2 * k] = load[k]
@@ -295,9 +300,10 @@ def reflex_step(
         else:
             if load[k] < load_threshold:
                 lifted[k] = 1
-            if (phase_time[k] >= max_swing or protraction[k] >= touchdown
+            if (phase_time[k] >= max_swing or protraction[k] >= swing_end[k, E_TOUCHDOWN]
                     or (phase_time[k] >= min_swing and lifted[k] == 1
-                        and load[k] >= load_threshold and protraction[k] >= landing)):
+                        and load[k] >= load_threshold
+                        and protraction[k] >= swing_end[k, E_LANDING])):
                 swing[k] = 0
                 phase_time[k] = 0.0
         pf[k] += pf_rate
@@ -346,7 +352,7 @@ def control_step(
     muscle_force, sensing, proximal_joint, optimal_length, load, protraction, posture,
     ct_offsets, c_rt, rg_state, rg_inputs, rg_tonic, rg_input_weights, rg_method, kx, kv,
     b, w, swing, lifted, phase_time, pf, pf_out, excitation, signals, rules, phi, psi,
-    table, index, neighbours, standing, totals,
+    table, index, neighbours, swing_end, standing, totals,
 ):  # pragma: no cover - compiled
     """A whole control step in one call (one dispatch instead of three).
 
@@ -368,7 +374,7 @@ def control_step(
             dt, load, protraction, posture, muscle_length, muscle_velocity, ct_offsets, c_rt,
             rg_state, rg_inputs, rg_tonic, rg_input_weights, rg_method, kx, kv, b, w,
             swing, lifted, phase_time, pf, pf_out, excitation, signals, rules, phi, psi,
-            table, index, neighbours)
+            table, index, neighbours, swing_end)
     else:
         excitation[:] = standing
     muscle_totals(excitation, muscle_force, muscle_velocity, optimal_length, dt, PAPER_STEP_S,

@@ -32,12 +32,13 @@ import numpy as np
 
 from locomotor.control.cat_params import PF_NEURONS, CatSpinalParams
 from locomotor.control.cat_reflexes import (
+    E_LANDING,
+    E_TOUCHDOWN,
     N_CT,
     R_GLPST,
     R_GLPST_FLEXOR,
     R_GLST,
     R_GVST,
-    R_LANDING,
     R_LOAD_THRESHOLD,
     R_LONE_SWING,
     R_MAX_LIFTOFF,
@@ -46,7 +47,6 @@ from locomotor.control.cat_reflexes import (
     R_MIN_SWING,
     R_MU,
     R_SWING_S,
-    R_TOUCHDOWN,
     MotorTable,
     control_step,
     motor_table,
@@ -209,20 +209,27 @@ class CatSpinalController:
         self._signals = np.zeros(len(self.signal_names))
         # The kernel's fixed arguments, resolved once.
         rhythm, motor = params.rhythm, params.motor
-        rules = np.zeros(14)
-        rules[[R_MIN_STANCE, R_MIN_SWING, R_LOAD_THRESHOLD, R_TOUCHDOWN, R_SWING_S, R_MU,
-               R_GLST, R_GVST, R_GLPST, R_MAX_LIFTOFF, R_LONE_SWING, R_GLPST_FLEXOR,
-               R_MAX_SWING, R_LANDING]] = (
-            rhythm.min_stance_s, rhythm.min_swing_s, rhythm.load_threshold,
-            rhythm.touchdown_rad, rhythm.swing_s, params.pattern.mu, motor.glst, motor.gvst,
-            motor.glpst, rhythm.max_liftoff_load, float(rhythm.lone_swing),
-            motor.glpst_flexor, rhythm.max_swing_s, rhythm.landing_rad)
+        rules = np.zeros(12)
+        rules[[R_MIN_STANCE, R_MIN_SWING, R_LOAD_THRESHOLD, R_SWING_S, R_MU, R_GLST, R_GVST,
+               R_GLPST, R_MAX_LIFTOFF, R_LONE_SWING, R_GLPST_FLEXOR, R_MAX_SWING]] = (
+            rhythm.min_stance_s, rhythm.min_swing_s, rhythm.load_threshold, rhythm.swing_s,
+            params.pattern.mu, motor.glst, motor.gvst, motor.glpst, rhythm.max_liftoff_load,
+            float(rhythm.lone_swing), motor.glpst_flexor, rhythm.max_swing_s)
+        # The fore legs' swings end on the shoulder's angle, the hind legs' on the hip's.
+        self.swing_end = np.zeros((n_legs, 2))
+        for k, leg in enumerate(self.leg_names):
+            hind = leg[1] == "H"
+            self.swing_end[k, E_TOUCHDOWN] = (rhythm.hind_touchdown_rad if hind
+                                              else rhythm.touchdown_rad)
+            self.swing_end[k, E_LANDING] = (rhythm.hind_landing_rad if hind
+                                            else rhythm.landing_rad)
         floats, ints = packed_table(self.table, self.standing, self.rest_length)
         self._sensing = np.concatenate((
             [motor.gpost_roll, motor.gpost_pitch, motor.gpost_roll_rate,
              motor.gpost_pitch_rate], 1.0 / self.standing_load,
             self.protraction_sign, self._side, self._girdle))
-        self._fixed_args = (rules, self.phi, self.psi, floats, ints, self.neighbours)
+        self._fixed_args = (rules, self.phi, self.psi, floats, ints, self.neighbours,
+                            self.swing_end)
 
     def reset(self, rng: np.random.Generator) -> None:
         """Start in stance, each leg's first half-centre ahead, with a little noise."""

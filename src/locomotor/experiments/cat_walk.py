@@ -42,6 +42,7 @@ from locomotor.analysis.cat_walk_metrics import (
     excitation_by_phase,
     footfall_sequence,
     phase_pattern,
+    step_cycles,
 )
 from locomotor.analysis.gait import body_up_z, gait_summary, initial_heading, step_events
 from locomotor.analysis.walk_metrics import AttitudeMetrics, GaitMetrics, RunMetrics, by_leg
@@ -349,9 +350,16 @@ def measure(prepared: PreparedCatWalk, result: RunResult,
         gait = GaitMetrics.of_summary(summary, spec.leg_names) | AttitudeMetrics.of_summary(
             summary)
         phases = summary["leg_phases"]
-    distance = distance_along(rec.body_pos, initial_heading(rec.body_quat)) \
-        if len(rec) > 1 else 0.0
+    heading = initial_heading(rec.body_quat)
+    distance = distance_along(rec.body_pos, heading) if len(rec) > 1 else 0.0
     swing = rec.signal("swing")
+    controller = prepared.controller
+    cycles = None
+    if measured:
+        protraction = (rec.joint_pos[start:, controller.proximal_joint]
+                       * controller.protraction_sign)
+        cycles = step_cycles(swing[start:], protraction, rec.body_pos[start:, :2] @ heading,
+                             dt, spec.leg_names)
     legs = [muscle_type(name, spec.leg_names)[0] for name in spec.muscles]
     by_phase = excitation_by_phase(rec.joint_cmd[start:], swing[start:], legs, spec.muscles)
     work = float(rec.signal("muscle_work_j")[-1])
@@ -371,6 +379,7 @@ def measure(prepared: PreparedCatWalk, result: RunResult,
         footfall_sequence=None if phases is None
         else footfall_sequence(spec.leg_names, phases),
         stride_frequency_hz=_stride_frequency(rec.foot_contact[:, 0], dt, config.warmup_s),
+        **({} if cycles is None else dataclasses.asdict(cycles)),
         muscle_excitation=by_phase,
         extensors_in_stance=phase_pattern(by_phase, spec.leg_names, STANCE_EXTENSORS,
                                           "stance"),
