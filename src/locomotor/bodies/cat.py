@@ -10,6 +10,14 @@ and the carpals (with the metacarpals); a hindlimb hangs from the hinges ``{leg}
 fixed to the last segment and end in the foot sphere ``{leg}_foot_geom`` with its touch
 sensor. Lengths and masses are measured ones (:mod:`locomotor.bodies.cat_data`).
 
+The head carries a forward depth camera, :data:`HEAD_DEPTH_CAMERA`, just ahead of its sphere
+at eye height (0.31 m standing), looking along the trunk's +x and tilted
+:data:`HEAD_DEPTH_TILT_DEG` down, with a vertical field of view of
+:data:`HEAD_DEPTH_FOVY_DEG` (64 deg across at 4:3): standing on flat ground, it sees the
+ground from 0.17 m to 1.4 m ahead of itself, 0.8 m to each side at the far end
+(:class:`~locomotor.vision.depth.DepthCamera` renders it). A camera has no mass and no
+contacts: it changes no dynamics.
+
 Angles: every leg hinge turns about the lateral axis, and a positive angle swings the distal
 segment's tip forward (:data:`~locomotor.bodies.limbs.PITCH_AXIS`). Each angle is the
 deviation from the standing posture, which is the model's ``qpos0``: the bodies are laid out
@@ -89,6 +97,15 @@ HIND_MUSCLES = ("BFA", "IP", "VA", "BFP", "TA", "SOL")
 
 FORE_MUSCLES = ("SF", "SE", "EE", "EF", "WE", "WF")
 """A forelimb's muscles in command order."""
+
+HEAD_DEPTH_CAMERA = "head_depth"
+"""Name of the head's forward depth camera."""
+
+HEAD_DEPTH_FOVY_DEG = 50.0
+"""Vertical field of view of the head's depth camera, degrees."""
+
+HEAD_DEPTH_TILT_DEG = 37.0
+"""How far the head's depth camera looks down from the trunk's +x, degrees."""
 
 
 @dataclass(frozen=True)
@@ -442,6 +459,13 @@ class CatSpec(LeggedBody):
         neck.append(robot_geom("head_geom", type="sphere", pos=u.lens(tip),
                                size=(u.len(self.head_radius),), mass=u.kg(self.head_mass),
                                rgba="0.35 0.4 0.5 1"))
+        # Just ahead of the head's sphere, so that the sphere is behind the camera; the
+        # camera looks along -z: -z is the view (+x tilted down), y is its up.
+        tilt = math.radians(HEAD_DEPTH_TILT_DEG)
+        eye = (tip[0] + self.head_radius + 0.005, 0.0, tip[2])
+        neck.append(element("camera", name=HEAD_DEPTH_CAMERA, pos=u.lens(eye),
+                            xyaxes=(0.0, -1.0, 0.0, math.sin(tilt), 0.0, math.cos(tilt)),
+                            fovy=HEAD_DEPTH_FOVY_DEG))
         return neck
 
     def _hinge(self, name: str, joint: CatJoint) -> ET.Element:
