@@ -46,12 +46,15 @@ TIMING_KEYS = frozenset({
     "compile_seconds",  # numba compilation in this process
     "vision_ms_per_step",  # quadruped-hebbian-v1: wall time of rendering, flow and network
     "vision_real_time_factor",  # quadruped-hebbian-v1: control step over that time
+    "update_ms",  # cat-obstacle-v1: wall time of one attention update
+    "render_ms",  # cat-obstacle-v1: wall time of one depth capture
 })
 
 # Per experiment, the ``--set`` overrides of the short mode: the default config with its
 # durations and counts cut so that the run takes seconds. Everything else stays default.
 SHORT_OVERRIDES: dict[str, tuple[str, ...]] = {
     "cat-grounds-v1": ("duration=1.5", "warmup_s=0.5", "record_dt=0.02"),
+    "cat-obstacle-v1": ("walk.duration=1.2", "walk.warmup_s=0.3", "drop_time_s=0.6"),
     "cat-walk-v1": ("duration=2", "warmup_s=0.5"),
     "climb-learn-v1": ("trials=1", "max_events=3", "attempt_cycles=2", "memory_epochs=20"),
     "climb-stairs-v1": ("memory=builtin:0.9mm", "trials=1", "attempt_cycles=2"),

@@ -131,6 +131,17 @@ def test_a_box_in_view_gives_points_at_its_top_height():
     assert np.sum(np.abs(points[:, 2]) < 0.002) > 500
 
 
+def test_a_hidden_geom_group_is_not_seen():
+    model, data = scene(box=True)
+    box = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "box")
+    model.geom_group[box] = 1
+    with camera(model, "forward", hidden_groups=(1,)) as depth_camera:
+        points = depth_camera.capture(data).world_points()
+    np.testing.assert_allclose(points[:, 2], 0.0, atol=0.002)  # the floor through the box
+    with camera(model, "forward") as depth_camera:
+        assert depth_camera.capture(data).world_points()[:, 2].max() > BOX_TOP - 0.002
+
+
 def test_a_long_world_does_not_clip_the_ground_just_ahead_out_of_view():
     far = '<geom name="far" type="box" pos="120 0 0.5" size="0.5 0.5 0.5"/>'
     model = mujoco.MjModel.from_xml_string(SCENE.format(box=far))
@@ -179,6 +190,7 @@ def test_frames_are_deterministic_and_the_model_keeps_its_clipping_planes():
     ("down", {"near": 0.0}, "near = 0.0"),
     ("down", {"max_range": 0.005}, "max_range = 0.005"),
     ("down", {"max_range": math.inf}, "max_range = inf"),
+    ("down", {"hidden_groups": (7,)}, "hidden_groups = \\(7,\\)"),
 ])
 def test_bad_settings_are_refused_naming_the_field(name, kwargs, message):
     model, _ = scene()

@@ -295,11 +295,17 @@ def _sensor_offset(body_model: BodyModel, name: str) -> int:
                      f"{', '.join(body_model.body.sensor_names)})")
 
 
-def prepare(config: CatWalkConfig) -> PreparedCatWalk:
-    """Check the config and build the world, body, controller and loop (raises on bad input)."""
+def prepare(config: CatWalkConfig, world: Any = None) -> PreparedCatWalk:
+    """Check the config and build the world, body, controller and loop (raises on bad input).
+
+    Args:
+        config: The walk.
+        world: The world to walk in instead of the config's (:func:`world_of`), e.g. one
+            with a sudden obstacle in it; its ground must be the config's.
+    """
     checked_config(config, CatWalkConfig)
     params = config.params()
-    world = world_of(config)
+    world = world_of(config) if world is None else world
     body_model = _body_model(config.body, config.muscle_strength, world)
     controller = build_controller(body_model, params)
     try:

@@ -194,6 +194,17 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         outputs=_RUN,
     ),
     ExperimentSpec(
+        id="cat-obstacle-v1",
+        description="The walking cat perceives an obstacle dropped in its way: head depth "
+        "camera, dynamic-density growing neural gas attention, affordance (obstacle box, "
+        "safe footholds) and the perception latency",
+        config="locomotor.experiments.cat_obstacle:CatObstacleConfig",
+        run="locomotor.experiments.cat_obstacle:run",
+        evaluate="locomotor.experiments.cat_obstacle:evaluate",
+        metrics="locomotor.analysis.cat_obstacle_metrics:CatObstacleMetrics",
+        outputs=(*_RUN, "perception.npz", "affordance.png", "attention.png"),
+    ),
+    ExperimentSpec(
         id="quadruped-turning-v1",
         description="Running quadruped (one servo and a passive elastic knee per leg): "
         "turning rate against each of the eight oscillator motor variables (fig. 2.7d)",

@@ -178,9 +178,7 @@ def _replace_tree(node: Any, changes: dict[str, Any], path: str) -> Any:
                         if isinstance(change, dict) else change)
     try:
         return dataclasses.replace(node, **values)
-    except ConfigError:
-        raise
-    except ValueError as error:
+    except ValueError as error:  # a ConfigError of a subtree's own checks too
         raise ConfigError(_prefixed(str(error), node, path)) from None
 
 
@@ -189,7 +187,8 @@ def _prefixed(message: str, node: Any, path: str) -> str:
     if not path:
         return message
     names = {f.name for f in dataclasses.fields(node)}
-    if message.split(" ", 1)[0].rstrip(":,") in names:  # "name = ..." or "name: ..."
+    # "name = ...", "name: ..." or "name.sub = ..." (a field of one of its subtrees)
+    if message.split(" ", 1)[0].rstrip(":,").split(".", 1)[0] in names:
         return f"{path}.{message}"
     return f"{path}: {message}"
 

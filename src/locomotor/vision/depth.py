@@ -106,18 +106,22 @@ class DepthCamera:
         near: Near clipping plane, m (> 0).
         body: Name of a body to express the points in as well (e.g. the trunk), or None.
         units: The model's units (lengths come back in metres).
+        hidden_groups: Geom groups the camera does not see (0 to 5), e.g. the robot's
+            own (:data:`~locomotor.bodies.mjcf.ROBOT_GROUP`): a sensor that filters out
+            its own body.
 
     Raises:
         ValueError: A size that is not a positive integer or exceeds the model's offscreen
             buffer; a camera or body the model does not have; an orthographic camera or one
-            given by a sensor size; a range or near plane out of bounds.
+            given by a sensor size; a range or near plane out of bounds; a geom group
+            outside 0 to 5.
         VideoUnavailable: No OpenGL context can be made (the message says how to get one).
     """
 
     def __init__(self, model: mujoco.MjModel, camera: str, width: int = DEPTH_WIDTH,
                  height: int = DEPTH_HEIGHT, max_range: float = DEFAULT_MAX_RANGE,
                  near: float = DEFAULT_NEAR, body: str | None = None,
-                 units: Units = SI) -> None:
+                 units: Units = SI, hidden_groups: tuple[int, ...] = ()) -> None:
         width, height = check_image_size(width, height)
         buffer = (model.vis.global_.offwidth, model.vis.global_.offheight)
         if width > buffer[0] or height > buffer[1]:
@@ -154,6 +158,14 @@ class DepthCamera:
         self._ray_length = np.linalg.norm(self._rays, axis=-1)
         rows, cols = np.indices((height, width))
         self._pixels = np.stack([rows.ravel(), cols.ravel()], axis=1)
+        self._option = mujoco.MjvOption()
+        for group in hidden_groups:
+            if isinstance(group, bool) or not isinstance(group, int | np.integer) \
+                    or not 0 <= group < len(self._option.geomgroup):
+                raise ValueError(f"hidden_groups = {hidden_groups!r}: expected geom groups "
+                                 f"in 0..{len(self._option.geomgroup) - 1}")
+            self._option.geomgroup[group] = 0
+        self.hidden_groups = tuple(int(g) for g in hidden_groups)
         self._renderer = offscreen_renderer(model, width, height)
         self._renderer.enable_depth_rendering()
 
@@ -176,7 +188,8 @@ class DepthCamera:
         try:
             vis_map.znear = self._units.len(self.near) / extent
             vis_map.zfar = self._units.len(_FAR_MARGIN * self.max_range) / extent
-            self._renderer.update_scene(data, camera=self.camera_id)
+            self._renderer.update_scene(data, camera=self.camera_id,
+                                        scene_option=self._option)
             depth = self._renderer.render().astype(np.float64) * self._units.length
         finally:
             vis_map.znear, vis_map.zfar = saved
