@@ -54,6 +54,7 @@ TIMING_KEYS = frozenset({
 # durations and counts cut so that the run takes seconds. Everything else stays default.
 SHORT_OVERRIDES: dict[str, tuple[str, ...]] = {
     "cat-grounds-v1": ("duration=1.5", "warmup_s=0.5", "record_dt=0.02"),
+    "cat-obstacle-trials-v1": ("trials=1", "trial.walk.duration=2.4", "drop_window_s=0.5,0.8"),
     "cat-obstacle-v1": ("walk.duration=1.2", "walk.warmup_s=0.3", "drop_time_s=0.6"),
     "cat-walk-v1": ("duration=2", "warmup_s=0.5"),
     "climb-learn-v1": ("trials=1", "max_events=3", "attempt_cycles=2", "memory_epochs=20"),

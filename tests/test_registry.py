@@ -123,5 +123,5 @@ def test_ids_are_unique_and_an_unknown_id_lists_the_known_ones(scratch_registry)
         scratch_registry.register(spec("sns-walk-v1"))
     with pytest.raises(ConfigError,
                        match="'nope-v1' is unknown; known ids: cat-grounds-v1, "
-                             "cat-obstacle-v1, cat-walk-v1, "):
+                             "cat-obstacle-trials-v1, cat-obstacle-v1, cat-walk-v1, "):
         scratch_registry.get("nope-v1")

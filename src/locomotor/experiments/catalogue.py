@@ -205,6 +205,18 @@ BUILT_IN: tuple[ExperimentSpec, ...] = (
         outputs=(*_RUN, "perception.npz", "affordance.png", "attention.png"),
     ),
     ExperimentSpec(
+        id="cat-obstacle-trials-v1",
+        description="Randomised trials of the walking cat meeting a sudden obstacle (random "
+        "size within the paper's, offset, distance, drop time; movement commands off): "
+        "successes, perception latency, stumbles and falls; resumable trial log",
+        config="locomotor.experiments.cat_obstacle_trials:CatObstacleTrialsConfig",
+        run="locomotor.experiments.cat_obstacle_trials:run",
+        evaluate="locomotor.experiments.cat_obstacle_trials:evaluate",
+        metrics="locomotor.analysis.cat_obstacle_trials_metrics:CatObstacleTrialsMetrics",
+        outputs=(*_RUN, "trials.jsonl", "trials.png"),
+        resumes_from="trials.jsonl",
+    ),
+    ExperimentSpec(
         id="quadruped-turning-v1",
         description="Running quadruped (one servo and a passive elastic knee per leg): "
         "turning rate against each of the eight oscillator motor variables (fig. 2.7d)",
