@@ -127,7 +127,7 @@ def test_the_shipped_walk_is_a_point_of_the_shipped_study():
         return shipped[group][name]
 
     fixed = dict(item.split("=", 1) for item in study.fixed)
-    assert fixed["duration"] == "20" and fixed["stop_on_fall"] == "true"
+    assert fixed["duration"] == "12" and fixed["stop_on_fall"] == "true"
     for key, text in fixed.items():
         if key.startswith("spinal."):
             expected = {"true": True, "false": False}.get(text)
