@@ -474,15 +474,7 @@ def report(result: TrialsResult, out_dir: Path | str) -> dict[str, Any]:
 
 def run(config: CatObstacleTrialsConfig, options: RunOptions) -> dict[str, Any]:
     """Run (or resume) ``cat-obstacle-trials-v1``; every trial is logged as it ends."""
-    out_dir = Path(options.out_dir)
     check_seed(options.seed)
-    logged = resume.check_resume(out_dir, config, options.seed, EXPERIMENT_ID, NOT_IN_TRIALS)
-    config.validate()
-    out_dir = start_run(out_dir, config, options.seed)
-    log = out_dir / "trials.jsonl"
-    resume.say_resume(EXPERIMENT_ID, log, logged, config.trials)
-    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
-        bar.update(len(logged.records))
-        result = evaluate(config, options.seed, bar, log)
-    return report(result, out_dir)
+    return resume.run_campaign(config, options, EXPERIMENT_ID, NOT_IN_TRIALS, config.validate,
+                               evaluate, report)
 

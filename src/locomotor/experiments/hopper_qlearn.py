@@ -313,13 +313,6 @@ def report(result: HopperQLearnResult, out_dir: Path | str) -> dict[str, Any]:
 
 def run(config: HopperQLearnConfig, options: RunOptions) -> dict[str, Any]:
     """Run (or resume) ``hopper-qlearn-v1``; every trial is logged as it ends."""
-    out_dir = Path(options.out_dir)
-    logged = resume.check_resume(out_dir, config, options.seed, EXPERIMENT_ID, NOT_IN_TRIALS)
-    checked_config(config, HopperQLearnConfig)
-    out_dir = start_run(out_dir, config, options.seed)
-    log = out_dir / "trials.jsonl"
-    resume.say_resume(EXPERIMENT_ID, log, logged, config.trials)
-    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
-        bar.update(len(logged.records))
-        result = evaluate(config, options.seed, bar, log)
-    return report(result, out_dir)
+    return resume.run_campaign(config, options, EXPERIMENT_ID, NOT_IN_TRIALS,
+                               lambda: checked_config(config, HopperQLearnConfig),
+                               evaluate, report)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from pathlib import Path
 from typing import Any
 
@@ -146,3 +146,37 @@ def say_resume(experiment_id: str, log: Path, contents: LogContents, n_trials: i
     elif logged:
         print(f"{experiment_id}: resuming at trial {logged + 1} of {n_trials} ({logged} "
               f"logged in {log})", file=sys.stderr)
+
+
+def run_campaign(config: Any, options: Any, experiment_id: str,
+                 not_in_trials: Collection[str], check: Callable[[], None],
+                 evaluate: Callable[..., Any], report: Callable[[Any, Path], dict[str, Any]],
+                 ) -> dict[str, Any]:
+    """Run (or resume) a campaign whose ``evaluate`` logs every trial as it ends.
+
+    The log in ``options.out_dir`` is checked against the config and seed first
+    (:func:`check_resume`), then ``check()`` (the config's own checks), before anything is
+    written; ``evaluate(config, seed, bar, log)`` runs the trials not logged yet, and
+    ``report(result, folder)`` writes the outputs.
+
+    Args:
+        config: The campaign's config (with ``trials``).
+        options: The run's :class:`~locomotor.experiments.registry.RunOptions`.
+        experiment_id: The experiment's id.
+        not_in_trials: Config keys no trial depends on (see :func:`check_resume`).
+        check: The config's checks.
+        evaluate: Runs the trials, appending each to the log.
+        report: Writes the outputs; the metrics.
+    """
+    from locomotor.experiments.output import ProgressBar, start_run
+
+    out_dir = Path(options.out_dir)
+    logged = check_resume(out_dir, config, options.seed, experiment_id, not_in_trials)
+    check()
+    out_dir = start_run(out_dir, config, options.seed)
+    log = out_dir / "trials.jsonl"
+    say_resume(experiment_id, log, logged, config.trials)
+    with ProgressBar(config.trials, options.progress, unit="trial") as bar:
+        bar.update(len(logged.records))
+        result = evaluate(config, options.seed, bar, log)
+    return report(result, out_dir)
