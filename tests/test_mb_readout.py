@@ -192,7 +192,7 @@ def test_the_literal_last_spike_readout_fails_to_interpolate():
          r"reservoir.coefficients.excitatory_to_excitatory = 1.5: expected a finite number "
          r"in \[0, 1\]"),
         ("reservoir.coefficients.excitatory_to_excitatory=0.6",
-         r"reservoir: coefficients.excitatory_to_excitatory = 0.6: expected C \* k_max <= 1"),
+         r"reservoir.coefficients.excitatory_to_excitatory = 0.6: expected C \* k_max <= 1"),
         ("reservoir.kernel.radii=2,1",
          r"reservoir.kernel.radii = \(2.0, 1.0\): expected strictly ascending distances"),
         ("window_steps=1", r"window_steps = 1: expected an integer >= 2 steps"),
